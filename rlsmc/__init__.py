@@ -1,0 +1,1 @@
+"""rlsmc: sliding-mode control fused with a DDPG correction."""

@@ -1,0 +1,97 @@
+"""The coupled plants: the original plant under u = û(t, x) + u1 and the simplified closed loop.
+
+Both plants are simulated as one stacked state X of shape [B, 2, n]: row 0 is the original
+plant x, row 1 the simplified model x̂. Simulation contract (docs/physics.md):
+- one sample lasts ts; it is integrated in `substeps` fixed steps of the chosen integrator;
+- the model-based laws (û on both rows, or the oracle on row 0) are recomputed at the start of
+  every substep and held over it;
+- the learned term u1 is held over the whole sample.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Literal
+
+import torch
+from torch import Tensor
+
+from rlsmc.integrate import INTEGRATORS
+from rlsmc.plants.base import NormalFormPlant, stack
+from rlsmc.smc.nominal import NominalSMC
+from rlsmc.smc.oracle import OracleSMC
+from rlsmc.smc.surface import sigma
+
+ORIGINAL, SIMPLIFIED = 0, 1
+
+
+@dataclasses.dataclass
+class Controls:
+    """What is applied over one substep, each of shape [B]."""
+
+    u_hat: Tensor  # û(t, x): the nominal law evaluated on the original plant
+    u1: Tensor  # the correction actually applied (u − û(t, x))
+    u: Tensor  # the original plant's input
+    u_hat_model: Tensor  # û(t, x̂): the simplified plant's input
+
+
+class CoupledPlants:
+    def __init__(
+        self,
+        true: NormalFormPlant,
+        model: NormalFormPlant,
+        smc: NominalSMC,
+        ts: float,
+        substeps: int,
+        integrator: str = "rk4",
+        law: Literal["nominal", "oracle"] = "nominal",
+        oracle: OracleSMC | None = None,
+        dtype: torch.dtype = torch.float64,
+    ) -> None:
+        if law == "oracle" and oracle is None:
+            raise ValueError("law=oracle needs an OracleSMC")
+        self.true, self.model, self.smc, self.oracle = true, model, smc, oracle
+        self.ts, self.substeps, self.integrator, self.law = ts, substeps, integrator, law
+        self.h = ts / substeps
+        self.order = smc.order
+        self.dtype = dtype
+        self._step = INTEGRATORS[integrator]
+        self._plants = stack(true, model, dtype=dtype)
+
+    def controls(self, t: Tensor, X: Tensor, u1: Tensor) -> Controls:
+        """Controls at time t (shape [B]) for the stacked state X, given the held u1."""
+        tt = t.unsqueeze(-1)
+        u_both = self.smc.control(tt, X)
+        u_hat, u_hat_model = u_both[..., ORIGINAL], u_both[..., SIMPLIFIED]
+        if self.law == "oracle":
+            x, xh = X[..., ORIGINAL, :], X[..., SIMPLIFIED, :]
+            xh_n_dot = self.model.f(t, xh) + self.model.g(t, xh) * u_hat_model
+            u = self.oracle.control(t, x, x - xh, xh_n_dot)
+            u1 = u - u_hat
+        else:
+            u = u_hat + u1
+        return Controls(u_hat=u_hat, u1=u1, u=u, u_hat_model=u_hat_model)
+
+    def step(self, t: Tensor, X: Tensor, u1: Tensor) -> tuple[Tensor, Tensor]:
+        """Advance one sample: (t, X) -> (t + ts, X'), u1 of shape [B] held throughout."""
+        for _ in range(self.substeps):
+            c = self.controls(t, X, u1)
+            U = torch.stack([c.u, c.u_hat_model], dim=-1)
+
+            def rhs(tau: Tensor, Z: Tensor, U: Tensor = U) -> Tensor:
+                return self._plants.dynamics(tau.unsqueeze(-1), Z, U)
+
+            X = self._step(rhs, t, X, self.h)
+            t = t + self.h
+        return t, X
+
+    def error(self, X: Tensor) -> Tensor:
+        return X[..., ORIGINAL, :] - X[..., SIMPLIFIED, :]
+
+    def sigma(self, X: Tensor) -> Tensor:
+        """σ = Σ a_i e_i on the error system."""
+        return sigma(self.smc.a, self.error(X))
+
+    def sigma_hat(self, t: Tensor, X: Tensor) -> Tensor:
+        """σ̂ of the simplified closed loop (its tracking surface)."""
+        return self.smc.sigma(t, X[..., SIMPLIFIED, :])

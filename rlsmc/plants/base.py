@@ -1,0 +1,71 @@
+"""Normal-form plants: x_i' = x_{i+1} (i < n), x_n' = f(t, x) + g(t, x)·u (paper eq. 1-2).
+
+A plant is a set of scalar parameters and the two functions f and g. Parameters may be floats
+or tensors; tensors broadcast against the state's leading dims, which is how the original and
+the simplified plant are simulated as one stacked batch (see `stack`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import ClassVar
+
+import torch
+from torch import Tensor
+
+
+@dataclasses.dataclass
+class NormalFormPlant:
+    """Base class. Subclasses are dataclasses of parameters and implement `f` and `g`.
+
+    `x` has shape [..., n]; `t` broadcasts against `x[..., 0]`. Both return shape `x.shape[:-1]`.
+    """
+
+    order: ClassVar[int]
+    positive: ClassVar[tuple[str, ...]] = ()  # parameters that must be > 0
+
+    def f(self, t: Tensor, x: Tensor) -> Tensor:
+        raise NotImplementedError
+
+    def g(self, t: Tensor, x: Tensor) -> Tensor:
+        raise NotImplementedError
+
+    def dynamics(self, t: Tensor, x: Tensor, u: Tensor) -> Tensor:
+        """dx/dt for the normal form with input `u` (shape x.shape[:-1])."""
+        xn_dot = self.f(t, x) + self.g(t, x) * u
+        return torch.cat([x[..., 1:], xn_dot.unsqueeze(-1)], dim=-1)
+
+    def params(self) -> dict[str, float | Tensor]:
+        return {fld.name: getattr(self, fld.name) for fld in dataclasses.fields(self)}
+
+    def validate(self, where: str) -> None:
+        for name in self.positive:
+            value = torch.as_tensor(getattr(self, name))
+            if not bool((value > 0).all()):
+                raise ValueError(f"{where}.{name}={_fmt(value)}: must be > 0")
+
+
+def _fmt(value: Tensor) -> str:
+    return f"{value.item():g}" if value.numel() == 1 else str(value.tolist())
+
+
+def interpolate(model: NormalFormPlant, true: NormalFormPlant, scale: float) -> NormalFormPlant:
+    """Parameters moved from the model's (scale 0) to the true plant's (scale 1); >1 extrapolates."""
+    if type(model) is not type(true):
+        raise TypeError("mismatch interpolation needs the same plant class for model and truth")
+    mp, tp = model.params(), true.params()
+    return type(model)(**{k: mp[k] + scale * (tp[k] - mp[k]) for k in mp})
+
+
+def stack(*plants: NormalFormPlant, dtype: torch.dtype = torch.float64) -> NormalFormPlant:
+    """One plant whose parameters have a trailing axis of len(plants).
+
+    Evaluated on a state of shape [B, len(plants), n], row j follows plants[j].
+    """
+    cls = type(plants[0])
+    if any(type(p) is not cls for p in plants):
+        raise TypeError("stacked plants must share one class")
+    names = plants[0].params().keys()
+    return cls(
+        **{k: torch.tensor([float(p.params()[k]) for p in plants], dtype=dtype) for k in names}
+    )
