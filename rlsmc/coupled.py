@@ -74,16 +74,16 @@ class CoupledPlants:
 
     def step(self, t: Tensor, X: Tensor, u1: Tensor) -> tuple[Tensor, Tensor]:
         """Advance one sample: (t, X) -> (t + ts, X'), u1 of shape [B] held throughout."""
-        for _ in range(self.substeps):
-            c = self.controls(t, X, u1)
+        for j in range(self.substeps):
+            tj = t + j * self.h
+            c = self.controls(tj, X, u1)
             U = torch.stack([c.u, c.u_hat_model], dim=-1)
 
             def rhs(tau: Tensor, Z: Tensor, U: Tensor = U) -> Tensor:
                 return self._plants.dynamics(tau.unsqueeze(-1), Z, U)
 
-            X = self._step(rhs, t, X, self.h)
-            t = t + self.h
-        return t, X
+            X = self._step(rhs, tj, X, self.h)
+        return t + self.ts, X
 
     def error(self, X: Tensor) -> Tensor:
         return X[..., ORIGINAL, :] - X[..., SIMPLIFIED, :]
@@ -95,3 +95,37 @@ class CoupledPlants:
     def sigma_hat(self, t: Tensor, X: Tensor) -> Tensor:
         """σ̂ of the simplified closed loop (its tracking surface)."""
         return self.smc.sigma(t, X[..., SIMPLIFIED, :])
+
+
+DTYPES = {"float64": torch.float64, "float32": torch.float32}
+
+
+def make_coupled(
+    cfg,
+    true: NormalFormPlant,
+    model: NormalFormPlant,
+    smc: NominalSMC,
+    oracle: OracleSMC | None = None,
+) -> CoupledPlants:
+    """The coupled plants under the simulation settings of the `env` node."""
+    from rlsmc.errors import ConfigError
+
+    if not float(cfg.ts) > 0:
+        raise ConfigError(f"env.ts={cfg.ts}: must be > 0")
+    if not isinstance(cfg.substeps, int) or cfg.substeps < 1:
+        raise ConfigError(f"env.substeps={cfg.substeps}: must be an integer >= 1")
+    if cfg.integrator not in INTEGRATORS:
+        raise ConfigError(f"env.integrator={cfg.integrator!r}: must be one of {list(INTEGRATORS)}")
+    if cfg.dtype not in DTYPES:
+        raise ConfigError(f"env.dtype={cfg.dtype!r}: must be one of {list(DTYPES)}")
+    return CoupledPlants(
+        true,
+        model,
+        smc,
+        ts=float(cfg.ts),
+        substeps=int(cfg.substeps),
+        integrator=cfg.integrator,
+        law="oracle" if oracle is not None else "nominal",
+        oracle=oracle,
+        dtype=DTYPES[cfg.dtype],
+    )

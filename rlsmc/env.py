@@ -109,12 +109,16 @@ class CoupledPlantEnv(EnvBase):
         self.reward_spec = Unbounded(shape=(*B, 1), dtype=torch.float32, device=device)
         flag = Categorical(2, shape=(*B, 1), dtype=torch.bool, device=device)
         self.done_spec = Composite(
-            done=flag.clone(), terminated=flag.clone(), truncated=flag.clone(), shape=B, device=device
+            done=flag.clone(),
+            terminated=flag.clone(),
+            truncated=flag.clone(),
+            shape=B,
+            device=device,
         )
 
     # -- initial states -------------------------------------------------------------------------
     def initial_states(self, count: int) -> Tensor:
-        """Stacked initial states [count, 2, n]: x0 fixed or drawn from the box, x̂0 = x0 unless set."""
+        """Stacked initial states [count, 2, n]: x0 fixed or from the box; x̂0 = x0 unless set."""
         if self.x0_box is None:
             x0 = self.x0.expand(count, -1)
         else:
@@ -196,3 +200,52 @@ class CoupledPlantEnv(EnvBase):
 
     def _set_seed(self, seed: int | None) -> None:
         self.rng = torch.Generator().manual_seed(0 if seed is None else int(seed))
+
+
+def make_env(cfg, plants: CoupledPlants, device: str | torch.device = "cpu") -> CoupledPlantEnv:
+    """The batched env from the `env` node (reward, horizon, bound, initial states, features)."""
+    from rlsmc.errors import ConfigError
+
+    n = plants.order
+    if not isinstance(cfg.horizon, int) or cfg.horizon < 1:
+        raise ConfigError(f"env.horizon={cfg.horizon}: must be an integer >= 1")
+    if not isinstance(cfg.batch_size, int) or cfg.batch_size < 1:
+        raise ConfigError(f"env.batch_size={cfg.batch_size}: must be an integer >= 1")
+    q = [float(v) for v in cfg.q]
+    if len(q) != n or any(v < 0 for v in q):
+        raise ConfigError(f"env.q={q}: needs {n} weights, each >= 0")
+    if float(cfg.q_u) < 0:
+        raise ConfigError(f"env.q_u={cfg.q_u}: must be >= 0")
+    if cfg.bound_on not in ("step", "return"):
+        raise ConfigError(f"env.bound_on={cfg.bound_on!r}: must be 'step' or 'return'")
+    for key in ("x0", "xhat0", "x0_low", "x0_high"):
+        value = cfg.get(key)
+        if value is not None and len(value) != n:
+            raise ConfigError(f"env.{key}={list(value)}: needs {n} values, one per state")
+    box = None
+    if cfg.x0_low is not None or cfg.x0_high is not None:
+        if cfg.x0_low is None or cfg.x0_high is None:
+            raise ConfigError("env.x0_low/x0_high: set both or neither")
+        if any(lo > hi for lo, hi in zip(cfg.x0_low, cfg.x0_high, strict=True)):
+            raise ConfigError(f"env.x0_low={list(cfg.x0_low)}: must be <= env.x0_high")
+        box = (list(cfg.x0_low), list(cfg.x0_high))
+    bad = [f for f in cfg.features if f not in FEATURES]
+    if bad or not len(cfg.features):
+        raise ConfigError(f"env.features={list(cfg.features)}: each must be one of {FEATURES}")
+    if not float(cfg.divergence_bound) > 0:
+        raise ConfigError(f"env.divergence_bound={cfg.divergence_bound}: must be > 0")
+    return CoupledPlantEnv(
+        plants,
+        batch_size=cfg.batch_size,
+        horizon=cfg.horizon,
+        q=q,
+        q_u=float(cfg.q_u),
+        bound=None if cfg.bound is None else float(cfg.bound),
+        bound_on=cfg.bound_on,
+        x0=list(cfg.x0),
+        xhat0=None if cfg.xhat0 is None else list(cfg.xhat0),
+        x0_box=box,
+        features=list(cfg.features),
+        divergence_bound=float(cfg.divergence_bound),
+        device=device,
+    )

@@ -107,3 +107,28 @@ class SmoothStep(Reference):
             value = sum(c * tanh**i for i, c in enumerate(poly) if c != 0.0)
             out.append(half_span * value / self.width**k)
         return torch.stack([torch.as_tensor(o, dtype=t.dtype).expand_as(t) for o in out], dim=-1)
+
+
+REFERENCES: dict[str, type[Reference]] = {
+    "sine": Sine,
+    "sum_of_sines": SumOfSines,
+    "constant": Constant,
+    "smooth_step": SmoothStep,
+}
+
+
+def make_reference(cfg) -> Reference:
+    """A reference from its config node: `name` picks the class, the other keys are its fields."""
+    from omegaconf import OmegaConf
+
+    from rlsmc.errors import ConfigError, construct
+
+    node = (
+        dict(OmegaConf.to_container(cfg, resolve=True)) if not isinstance(cfg, dict) else dict(cfg)
+    )
+    name = node.pop("name", None)
+    if name not in REFERENCES:
+        raise ConfigError(
+            f"reference.name={name!r}: unknown reference (known: {', '.join(REFERENCES)})"
+        )
+    return construct(REFERENCES[name], node, "reference")

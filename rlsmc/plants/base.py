@@ -50,11 +50,17 @@ def _fmt(value: Tensor) -> str:
 
 
 def interpolate(model: NormalFormPlant, true: NormalFormPlant, scale: float) -> NormalFormPlant:
-    """Parameters moved from the model's (scale 0) to the true plant's (scale 1); >1 extrapolates."""
+    """Parameters moved from the model's (scale 0) to the truth's (scale 1); >1 extrapolates."""
     if type(model) is not type(true):
         raise TypeError("mismatch interpolation needs the same plant class for model and truth")
     mp, tp = model.params(), true.params()
-    return type(model)(**{k: mp[k] + scale * (tp[k] - mp[k]) for k in mp})
+    return type(model)(**{k: _lerp(mp[k], tp[k], scale) for k in mp})
+
+
+def _lerp(a, b, s):
+    if isinstance(a, list | tuple):
+        return [_lerp(ai, bi, s) for ai, bi in zip(a, b, strict=True)]
+    return a + s * (b - a)
 
 
 def stack(*plants: NormalFormPlant, dtype: torch.dtype = torch.float64) -> NormalFormPlant:
@@ -67,5 +73,9 @@ def stack(*plants: NormalFormPlant, dtype: torch.dtype = torch.float64) -> Norma
         raise TypeError("stacked plants must share one class")
     names = plants[0].params().keys()
     return cls(
-        **{k: torch.tensor([float(p.params()[k]) for p in plants], dtype=dtype) for k in names}
+        **{k: torch.tensor([_floats(p.params()[k]) for p in plants], dtype=dtype) for k in names}
     )
+
+
+def _floats(v):
+    return [float(x) for x in v] if isinstance(v, list | tuple) else float(v)

@@ -30,8 +30,10 @@ class PolynomialChain(NormalFormPlant):
     def validate(self, where: str) -> None:
         if not bool((torch.as_tensor(self.gain) != 0).all()):
             raise ValueError(f"{where}.gain={self.gain}: must be non-zero")
-        if len(torch.as_tensor(self.d).reshape(-1, self.order)[0]) != self.order:
-            raise ValueError(f"{where}.d: must have the same length as c ({self.order})")
+        if len(self.d) != self.order:
+            raise ValueError(
+                f"{where}.d={list(self.d)}: must have the same length as c ({self.order})"
+            )
 
     def f(self, t: Tensor, x: Tensor) -> Tensor:
         c = torch.as_tensor(self.c, dtype=x.dtype)

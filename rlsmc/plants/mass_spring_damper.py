@@ -29,7 +29,9 @@ class MassSpringDamper(NormalFormPlant):
 
     def f(self, t: Tensor, x: Tensor) -> Tensor:
         x1, x2 = x[..., 0], x[..., 1]
-        return (-self.c_lin * x2 - self.c_quad * x2 * x2.abs() - self.k * x1 - self.b * x1**3) / self.m
+        return (
+            -self.c_lin * x2 - self.c_quad * x2 * x2.abs() - self.k * x1 - self.b * x1**3
+        ) / self.m
 
     def g(self, t: Tensor, x: Tensor) -> Tensor:
         return (1.0 / self.m) * x[..., 0].new_ones(())

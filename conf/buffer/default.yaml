@@ -1,0 +1,2 @@
+capacity: 100000
+batch_size: 70         # |B1|

@@ -1,0 +1,5 @@
+# TorchRL DDPGLoss with target actor and critic (paper Sec. IV), TD(0) targets.
+gamma: 1.0
+loss_function: l2
+# A transition truncated by the horizon (not terminated) bootstraps from its successor.
+bootstrap_on_truncation: true

@@ -1,0 +1,6 @@
+# Adam for actor (alpha_a) and critic (alpha_c), paper Table 1; tau for soft target updates.
+actor_lr: 1.0e-4
+critic_lr: 5.0e-3
+tau: 5.0e-3
+weight_decay: 0.0
+grad_clip: null        # max grad norm per network, or null

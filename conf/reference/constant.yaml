@@ -1,0 +1,2 @@
+name: constant
+value: 0.0

@@ -1,0 +1,46 @@
+# Primary config of scripts/train.py. Experiments are deltas: python scripts/train.py +exp=paper
+defaults:
+  - _self_
+  - plant: mass_spring_damper
+  - reference: sine
+  - smc: default
+  - env: default
+  - actor: smc_head
+  - critic: two_branch
+  - exploration: ou
+  - loss: ddpg
+  - buffer: default
+  - optim: adam
+  - trainer: default
+  - logger: tensorboard
+
+seed: 0
+device: cpu            # cpu | cuda
+threads: 1             # torch intra-op threads (measured fastest for these sizes on 2 cores)
+debug: false           # true: show tracebacks for configuration errors
+tags: []               # free-form labels, set by experiments
+
+# Deterministic evaluation (scripts/evaluate.py, and periodically during training).
+eval:
+  x0: ${env.x0}
+  xhat0: null          # null: x0
+  horizon: ${env.horizon}
+  # Named starts of the final evaluation written by training (metrics.json: final.<name>).
+  starts:
+    train_start: ${env.x0}
+    generalisation: [2.0, -1.0]
+
+paths:
+  output_dir: ${hydra:runtime.output_dir}
+
+hydra:
+  run:
+    dir: outputs/runs/${now:%Y-%m-%d}/${now:%H-%M-%S}_${hydra.job.override_dirname}
+  sweep:
+    dir: outputs/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    subdir: ${hydra.job.num}_${hydra.job.override_dirname}
+  job:
+    chdir: false
+    config:
+      override_dirname:
+        exclude_keys: [trainer.resume, policy.run_dir]

@@ -1,0 +1,8 @@
+episodes: 200          # N_ep
+updates_per_step: 1    # Algorithm 1: one update per env sample
+warmup_steps: 70       # env steps collected before the first update (>= buffer.batch_size)
+eval_every: 10         # episodes between deterministic evaluations (0: only at the end)
+threshold_rms_e1: 0.1  # episodes_to_threshold: first evaluated episode with RMS e1 <= this
+checkpoint_every: 10   # episodes between checkpoints (0: none)
+resume: null           # a run dir to continue
+progress: true         # progress bar on stderr

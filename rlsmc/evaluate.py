@@ -1,0 +1,148 @@
+"""Deterministic rollouts of any controller on the coupled plants, with trajectory and metrics.
+
+A controller is the law on the original plant (`nominal`: û(t, x) + u1, or `oracle`) together
+with a policy giving u1 from the observation once per sample (zero for the model-based ones).
+"""
+
+from __future__ import annotations
+
+import csv
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from rlsmc.coupled import ORIGINAL, SIMPLIFIED, CoupledPlants
+from rlsmc.env import observe, step_reward
+from rlsmc.io import atomic_open, write_json
+from rlsmc.metrics import control_metrics
+
+Policy = Callable[[Tensor], Tensor]  # observation [B, obs_dim] -> u1 [B]
+
+
+def zero_policy(obs: Tensor) -> Tensor:
+    return obs.new_zeros(obs.shape[0])
+
+
+@torch.no_grad()
+def rollout(
+    plants: CoupledPlants,
+    policy: Policy,
+    x0: Tensor,
+    xhat0: Tensor,
+    horizon: int,
+    features: Sequence[str],
+    q: Sequence[float],
+    q_u: float,
+) -> dict[str, Tensor]:
+    """Roll B = x0.shape[0] copies for `horizon` samples; every entry is [B, N+1, ...].
+
+    Row k holds the state at t_k and the controls applied from t_k (at its first substep);
+    row N holds the controls that would be applied next. `reward` is [B, N].
+    """
+    X = torch.stack([x0, xhat0], dim=-2).to(plants.dtype)
+    t = torch.zeros(X.shape[0], dtype=plants.dtype)
+    qt = torch.tensor(list(q), dtype=plants.dtype)
+    rows: dict[str, list[Tensor]] = {
+        k: [] for k in ("t", "x", "x_hat", "ref", "e", "sigma", "sigma_hat", "u_hat", "u1", "u")
+    }
+    rewards = []
+    for k in range(horizon + 1):
+        u1 = policy(observe(plants, features, t, X)).reshape(-1).to(plants.dtype)
+        c = plants.controls(t, X, u1)
+        for name, value in (
+            ("t", t),
+            ("x", X[..., ORIGINAL, :]),
+            ("x_hat", X[..., SIMPLIFIED, :]),
+            ("ref", plants.smc.reference(t)),
+            ("e", plants.error(X)),
+            ("sigma", plants.sigma(X)),
+            ("sigma_hat", plants.sigma_hat(t, X)),
+            ("u_hat", c.u_hat),
+            ("u1", c.u1),
+            ("u", c.u),
+        ):
+            rows[name].append(value)
+        if k < horizon:
+            t, X = plants.step(t, X, u1)
+            rewards.append(step_reward(plants.error(X), c.u1, qt, q_u))
+    out = {k: torch.stack(v, dim=1) for k, v in rows.items()}
+    out["reward"] = torch.stack(rewards, dim=1) if rewards else X.new_zeros(X.shape[0], 0)
+    return out
+
+
+def trajectory_metrics(traj: dict[str, Tensor], ts: float, index: int = 0) -> dict:
+    """control_metrics of copy `index` of a rollout."""
+    get = {k: v[index].numpy() for k, v in traj.items()}
+    return control_metrics(
+        t=get["t"],
+        e=get["e"],
+        track=get["x"][:, 0] - get["ref"],
+        u=get["u"],
+        reward=get["reward"],
+        ts=ts,
+    )
+
+
+def write_trajectory(path: str | Path, traj: dict[str, Tensor], index: int = 0) -> None:
+    """trajectory.csv: t, x1..xn, xhat1..xhatn, ref, e1..en, sigma, sigma_hat, u_hat, u1, u."""
+    n = traj["x"].shape[-1]
+    header = (
+        ["t"]
+        + [f"x{i}" for i in range(1, n + 1)]
+        + [f"xhat{i}" for i in range(1, n + 1)]
+        + ["ref"]
+        + [f"e{i}" for i in range(1, n + 1)]
+        + ["sigma", "sigma_hat", "u_hat", "u1", "u"]
+    )
+    cols = [
+        traj["t"][index, :, None],
+        traj["x"][index],
+        traj["x_hat"][index],
+        traj["ref"][index, :, None],
+        traj["e"][index],
+    ]
+    cols += [traj[k][index, :, None] for k in ("sigma", "sigma_hat", "u_hat", "u1", "u")]
+    table = torch.cat(cols, dim=-1).numpy()
+    with atomic_open(path) as fh:
+        writer = csv.writer(fh)
+        writer.writerow(header)
+        writer.writerows([[repr(float(v)) for v in row] for row in table])
+
+
+def evaluate_start(
+    plants: CoupledPlants,
+    policy: Policy,
+    env_cfg,
+    x0: Sequence[float],
+    xhat0: Sequence[float] | None,
+    horizon: int,
+) -> tuple[dict[str, Tensor], dict]:
+    """One deterministic rollout from (x0, x̂0) and its metrics, with what simulated it."""
+    x0_t = torch.tensor([list(map(float, x0))], dtype=plants.dtype)
+    xhat0_t = x0_t if xhat0 is None else torch.tensor([list(map(float, xhat0))], dtype=plants.dtype)
+    traj = rollout(
+        plants, policy, x0_t, xhat0_t, horizon, env_cfg.features, env_cfg.q, float(env_cfg.q_u)
+    )
+    metrics = trajectory_metrics(traj, plants.ts)
+    metrics.update(
+        ts=plants.ts,
+        substeps=plants.substeps,
+        integrator=plants.integrator,
+        x0=x0_t[0].tolist(),
+        xhat0=xhat0_t[0].tolist(),
+        horizon=horizon,
+    )
+    return traj, metrics
+
+
+def write_evaluation(folder: str | Path, traj: dict[str, Tensor], metrics: dict) -> None:
+    folder = Path(folder)
+    write_trajectory(folder / "trajectory.csv", traj)
+    write_json(folder / "metrics.json", metrics)
+
+
+def as_numpy(traj: dict[str, Tensor]) -> dict[str, np.ndarray]:
+    return {k: v.numpy() for k, v in traj.items()}

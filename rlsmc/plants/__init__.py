@@ -1,0 +1,52 @@
+"""The plant library and its builder."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from omegaconf import DictConfig, OmegaConf
+
+from rlsmc.errors import ConfigError, check_keys, construct
+from rlsmc.plants.base import NormalFormPlant, interpolate, stack
+from rlsmc.plants.chain import PolynomialChain
+from rlsmc.plants.mass_spring_damper import MassSpringDamper
+
+PLANTS: dict[str, type[NormalFormPlant]] = {
+    "mass_spring_damper": MassSpringDamper,
+    "polynomial_chain": PolynomialChain,
+}
+
+
+def make_plants(cfg: DictConfig | dict[str, Any]) -> tuple[NormalFormPlant, NormalFormPlant]:
+    """(true plant as simulated, simplified model) from a `plant` config node."""
+    node = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg)
+    check_keys(node, {"name", "truth", "model", "mismatch"}, "plant")
+    name = node.get("name")
+    if name not in PLANTS:
+        raise ConfigError(f"plant.name={name!r}: unknown plant (known: {', '.join(PLANTS)})")
+    cls = PLANTS[name]
+    true = construct(cls, node["truth"], "plant.truth")
+    model = construct(cls, node["model"], "plant.model")
+    scale = node.get("mismatch", 1.0)
+    if not isinstance(scale, int | float) or scale < 0:
+        raise ConfigError(f"plant.mismatch={scale!r}: must be a number >= 0")
+    true = interpolate(model, true, float(scale))
+    for plant, where in ((true, "plant.truth"), (model, "plant.model")):
+        try:
+            plant.validate(where)
+        except ValueError as err:
+            raise ConfigError(str(err)) from None
+    if true.order != model.order:
+        raise ConfigError(f"plant.model: order {model.order} differs from the truth's {true.order}")
+    return true, model
+
+
+__all__ = [
+    "PLANTS",
+    "MassSpringDamper",
+    "NormalFormPlant",
+    "PolynomialChain",
+    "interpolate",
+    "make_plants",
+    "stack",
+]

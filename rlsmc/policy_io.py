@@ -1,0 +1,42 @@
+"""The exported deterministic policy: policy.pt (TorchScript, obs [B, d] -> u1 [B, 1]) and
+policy.json (the observation's layout and what the policy was trained on)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import torch
+
+from rlsmc.errors import ConfigError
+from rlsmc.io import atomic_open, write_json
+
+
+def save_policy(
+    folder: str | Path, module: torch.nn.Module, example: torch.Tensor, meta: dict
+) -> None:
+    folder = Path(folder)
+    scripted = torch.jit.trace(module.eval(), example, check_trace=False)
+    with atomic_open(folder / "policy.pt", "wb") as fh:
+        torch.jit.save(scripted, fh)
+    write_json(folder / "policy.json", meta)
+
+
+def load_policy(
+    run_dir: str | Path | None, features: list[str]
+) -> tuple[torch.jit.ScriptModule, dict]:
+    if run_dir is None:
+        raise ConfigError("policy.run_dir=null: controller=policy needs a trained run dir")
+    folder = Path(run_dir)
+    for name in ("policy.pt", "policy.json"):
+        if not (folder / name).is_file():
+            raise ConfigError(f"policy.run_dir={run_dir}: no {name} there")
+    try:
+        meta = json.loads((folder / "policy.json").read_text())
+        module = torch.jit.load(str(folder / "policy.pt"), map_location="cpu")
+    except (OSError, RuntimeError, ValueError) as err:
+        raise ConfigError(f"policy.run_dir={run_dir}: unreadable policy ({err})") from None
+    if list(meta.get("features", [])) != list(features):
+        seen = meta.get("features")
+        raise ConfigError(f"env.features={list(features)}: the policy in {run_dir} observes {seen}")
+    return module, meta

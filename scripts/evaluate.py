@@ -1,0 +1,16 @@
+"""Evaluate a controller: python scripts/evaluate.py +exp=paper controller=nominal|oracle|policy"""
+
+import hydra
+from omegaconf import DictConfig
+
+from rlsmc.cli import run
+from rlsmc.evaluate_run import evaluate
+
+
+@hydra.main(config_path="../conf", config_name="evaluate", version_base="1.3")
+def main(cfg: DictConfig) -> float:
+    return run(evaluate, cfg)["rms_e"][0]
+
+
+if __name__ == "__main__":
+    main()
