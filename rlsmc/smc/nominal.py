@@ -44,7 +44,7 @@ class NominalSMC:
     def control(self, t: Tensor, x: Tensor) -> Tensor:
         """û(t, x) for states x of shape [..., n] (either plant)."""
         e_hat, y_n = self.tracking_error(t, x)
-        a = self.a
+        a = self.a.to(x.dtype)
         a_n = a[-1]
         drift = (a[:-1] * e_hat[..., 1:]).sum(-1) + a_n * (self.model.f(t, x) - y_n)
         s = sigma(a, e_hat)

@@ -28,6 +28,7 @@ class OracleSMC:
     eta: float
 
     def control(self, t: Tensor, x: Tensor, e: Tensor, xhat_n_dot: Tensor) -> Tensor:
-        a_n = self.a[-1]
-        couple = (self.a[:-1] * e[..., 1:]).sum(-1) + self.eta * torch.sign(sigma(self.a, e))
+        a = self.a.to(x.dtype)
+        a_n = a[-1]
+        couple = (a[:-1] * e[..., 1:]).sum(-1) + self.eta * torch.sign(sigma(a, e))
         return (xhat_n_dot - self.true.f(t, x) - couple / a_n) / self.true.g(t, x)

@@ -33,8 +33,8 @@ def validate_surface(coefficients: Sequence[float], order: int, where: str = "sm
 
 
 def sigma(coefficients: Tensor, e: Tensor) -> Tensor:
-    """σ = Σ a_i e_i over the last axis."""
-    return (e * coefficients).sum(-1)
+    """σ = Σ a_i e_i over the last axis, in e's dtype."""
+    return (e * coefficients.to(e.dtype)).sum(-1)
 
 
 def as_coefficients(coefficients: Sequence[float], dtype: torch.dtype = torch.float64) -> Tensor:
