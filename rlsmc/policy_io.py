@@ -4,6 +4,7 @@ policy.json (the observation's layout and what the policy was trained on)."""
 from __future__ import annotations
 
 import json
+import warnings
 from pathlib import Path
 
 import torch
@@ -16,9 +17,11 @@ def save_policy(
     folder: str | Path, module: torch.nn.Module, example: torch.Tensor, meta: dict
 ) -> None:
     folder = Path(folder)
-    scripted = torch.jit.trace(module.eval(), example, check_trace=False)
-    with atomic_open(folder / "policy.pt", "wb") as fh:
-        torch.jit.save(scripted, fh)
+    with warnings.catch_warnings():  # TorchScript is deprecated upstream but still the portable form
+        warnings.simplefilter("ignore", FutureWarning)
+        scripted = torch.jit.trace(module.eval(), example, check_trace=False)
+        with atomic_open(folder / "policy.pt", "wb") as fh:
+            torch.jit.save(scripted, fh)
     write_json(folder / "policy.json", meta)
 
 

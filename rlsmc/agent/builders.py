@@ -1,0 +1,138 @@
+"""One builder per concern of the DDPG agent; each takes its own config node, no side effects."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import torch
+from tensordict.nn import TensorDictModule, TensorDictSequential
+from torch import nn
+from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+from torchrl.data.replay_buffers import RandomSampler
+from torchrl.envs import EnvBase
+from torchrl.modules import OrnsteinUhlenbeckProcessModule, ValueOperator
+from torchrl.objectives import DDPGLoss, SoftUpdate, ValueEstimators
+
+from rlsmc.agent.networks import MLPActor, SMCActor, TwoBranchCritic
+from rlsmc.env import observation_layout
+from rlsmc.errors import ConfigError
+
+ACTORS = ("smc_head", "mlp")
+
+
+def _obs_dim(env: EnvBase) -> int:
+    return env.observation_spec["observation"].shape[-1]
+
+
+def _act_dim(env: EnvBase) -> int:
+    return env.action_spec.shape[-1]
+
+
+def _positive_ints(values: Sequence, where: str) -> list[int]:
+    out = list(values)
+    if any(not isinstance(v, int) or v < 1 for v in out):
+        raise ConfigError(f"{where}={out}: every width must be an integer >= 1")
+    return out
+
+
+def make_actor(
+    cfg, env: EnvBase, surface: Sequence[float], features: Sequence[str]
+) -> TensorDictModule:
+    """The deterministic actor observation -> action (u1); input width from the env's spec."""
+    if cfg.name not in ACTORS:
+        raise ConfigError(f"actor.name={cfg.name!r}: must be one of {', '.join(ACTORS)}")
+    hidden = _positive_ints(cfg.hidden, "actor.hidden")
+    (linear,) = _positive_ints([cfg.linear], "actor.linear")
+    if cfg.name == "mlp":
+        net: nn.Module = MLPActor(_obs_dim(env), hidden, linear)
+    else:
+        if cfg.squash not in ("tanh", "sigmoid"):
+            raise ConfigError(f"actor.squash={cfg.squash!r}: must be 'tanh' or 'sigmoid'")
+        if not float(cfg.mu_scale) > 0:
+            raise ConfigError(f"actor.mu_scale={cfg.mu_scale}: must be > 0")
+        if "e" not in features:
+            raise ConfigError(
+                f"env.features={list(features)}: the SMC head needs 'e' (σ = Σ a_i e_i)"
+            )
+        layout = observation_layout(features, len(surface))
+        e_index = [layout.index(f"e{i}") for i in range(1, len(surface) + 1)]
+        net = SMCActor(
+            _obs_dim(env), e_index, surface, hidden, linear, cfg.squash, float(cfg.mu_scale)
+        )
+    return TensorDictModule(net, in_keys=["observation"], out_keys=["action"])
+
+
+def make_critic(cfg, env: EnvBase) -> ValueOperator:
+    net = TwoBranchCritic(
+        _obs_dim(env),
+        _act_dim(env),
+        _positive_ints(cfg.obs_hidden, "critic.obs_hidden"),
+        _positive_ints(cfg.action_hidden, "critic.action_hidden"),
+        _positive_ints(cfg.joint_hidden, "critic.joint_hidden"),
+    )
+    return ValueOperator(net, in_keys=["observation", "action"])
+
+
+def make_exploration(cfg, actor: TensorDictModule, env: EnvBase) -> TensorDictSequential:
+    """The actor followed by Ornstein-Uhlenbeck noise on its action (collection policy)."""
+    for key in ("sigma", "theta", "dt"):
+        if not float(cfg[key]) >= 0:
+            raise ConfigError(f"exploration.{key}={cfg[key]}: must be >= 0")
+    ou = OrnsteinUhlenbeckProcessModule(
+        spec=env.action_spec,
+        sigma=float(cfg.sigma),
+        theta=float(cfg.theta),
+        dt=float(cfg.dt),
+        eps_init=float(cfg.eps_init),
+        eps_end=float(cfg.eps_end),
+        annealing_num_steps=int(cfg.annealing_steps),
+    )
+    return TensorDictSequential(actor, ou)
+
+
+def make_loss(cfg, actor: TensorDictModule, critic: ValueOperator) -> DDPGLoss:
+    """DDPGLoss with target actor and critic and a TD(0) estimator with discount gamma."""
+    if not 0 < float(cfg.gamma) <= 1:
+        raise ConfigError(f"loss.gamma={cfg.gamma}: must be in (0, 1]")
+    loss = DDPGLoss(
+        actor, critic, loss_function=cfg.loss_function, delay_actor=True, delay_value=True
+    )
+    loss.make_value_estimator(ValueEstimators.TD0, gamma=float(cfg.gamma))
+    if not cfg.bootstrap_on_truncation:
+        # A horizon truncation then stops bootstrapping like a termination does.
+        loss.set_keys(terminated="done")
+    return loss
+
+
+def make_buffer(cfg, generator: torch.Generator | None = None) -> TensorDictReplayBuffer:
+    if not isinstance(cfg.batch_size, int) or cfg.batch_size < 1:
+        raise ConfigError(f"buffer.batch_size={cfg.batch_size}: must be an integer >= 1")
+    if not isinstance(cfg.capacity, int) or cfg.capacity < cfg.batch_size:
+        raise ConfigError(f"buffer.capacity={cfg.capacity}: must be an integer >= batch_size")
+    return TensorDictReplayBuffer(
+        storage=LazyTensorStorage(cfg.capacity),
+        sampler=RandomSampler(),
+        batch_size=cfg.batch_size,
+        generator=generator,
+    )
+
+
+def make_optimizers(cfg, loss: DDPGLoss) -> tuple[torch.optim.Adam, torch.optim.Adam]:
+    """Adam for the actor (alpha_a) and the critic (alpha_c)."""
+    for key in ("actor_lr", "critic_lr"):
+        if not float(cfg[key]) > 0:
+            raise ConfigError(f"optim.{key}={cfg[key]}: must be > 0")
+    kw = {"weight_decay": float(cfg.weight_decay)}
+    actor = torch.optim.Adam(
+        list(loss.actor_network_params.values(True, True)), lr=float(cfg.actor_lr), **kw
+    )
+    critic = torch.optim.Adam(
+        list(loss.value_network_params.values(True, True)), lr=float(cfg.critic_lr), **kw
+    )
+    return actor, critic
+
+
+def make_target_updater(cfg, loss: DDPGLoss) -> SoftUpdate:
+    if not 0 < float(cfg.tau) <= 1:
+        raise ConfigError(f"optim.tau={cfg.tau}: must be in (0, 1]")
+    return SoftUpdate(loss, tau=float(cfg.tau))

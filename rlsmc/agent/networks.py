@@ -1,0 +1,108 @@
+"""The paper's actor (SMC-structured head, Fig. 1) and two-branch critic (Sec. V)."""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Sequence
+
+import torch
+from torch import Tensor, nn
+
+
+def mlp(sizes: Sequence[int], last_activation: bool) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for i, (a, b) in enumerate(itertools.pairwise(sizes)):
+        layers.append(nn.Linear(a, b))
+        if i < len(sizes) - 2 or last_activation:
+            layers.append(nn.ReLU())
+    return nn.Sequential(*layers)
+
+
+class SMCHead(nn.Module):
+    """u1 = −r − μ·sign(σ) (paper eq. 17) from the trunk's two outputs (r, μ_raw).
+
+    r is linear; μ = mu_scale·tanh(μ_raw) (sign of g + Δg unknown) or mu_scale·sigmoid(μ_raw).
+    """
+
+    def __init__(self, squash: str, mu_scale: float) -> None:
+        super().__init__()
+        if squash not in ("tanh", "sigmoid"):
+            raise ValueError(f"actor.squash={squash!r}: must be 'tanh' or 'sigmoid'")
+        self.squash = squash
+        self.mu_scale = float(mu_scale)
+
+    def mu(self, mu_raw: Tensor) -> Tensor:
+        squashed = torch.tanh(mu_raw) if self.squash == "tanh" else torch.sigmoid(mu_raw)
+        return self.mu_scale * squashed
+
+    def forward(self, raw: Tensor, sigma: Tensor) -> Tensor:
+        r, mu_raw = raw[..., 0:1], raw[..., 1:2]
+        return -r - self.mu(mu_raw) * torch.sign(sigma)
+
+
+class SMCActor(nn.Module):
+    """obs → 3×512 ReLU → 64 linear → 2 → SMC head; σ = Σ a_i e_i from the observed error."""
+
+    def __init__(
+        self,
+        obs_dim: int,
+        e_index: Sequence[int],
+        surface: Sequence[float],
+        hidden: Sequence[int],
+        linear: int,
+        squash: str,
+        mu_scale: float,
+    ) -> None:
+        super().__init__()
+        self.trunk = nn.Sequential(
+            mlp([obs_dim, *hidden], last_activation=True),
+            nn.Linear(hidden[-1] if hidden else obs_dim, linear),  # the 64-unit linear layer
+            nn.Linear(linear, 2),
+        )
+        self.head = SMCHead(squash, mu_scale)
+        self.register_buffer("e_index", torch.tensor(list(e_index), dtype=torch.long))
+        self.register_buffer("surface", torch.tensor(list(surface), dtype=torch.float32))
+
+    def sigma(self, obs: Tensor) -> Tensor:
+        return (obs.index_select(-1, self.e_index) * self.surface).sum(-1, keepdim=True)
+
+    def forward(self, obs: Tensor) -> Tensor:
+        return self.head(self.trunk(obs), self.sigma(obs))
+
+
+class MLPActor(nn.Module):
+    """Unstructured baseline: the same trunk, its output is u1 directly."""
+
+    def __init__(self, obs_dim: int, hidden: Sequence[int], linear: int) -> None:
+        super().__init__()
+        self.trunk = nn.Sequential(
+            mlp([obs_dim, *hidden], last_activation=True),
+            nn.Linear(hidden[-1] if hidden else obs_dim, linear),
+            nn.Linear(linear, 1),
+        )
+
+    def forward(self, obs: Tensor) -> Tensor:
+        return self.trunk(obs)
+
+
+class TwoBranchCritic(nn.Module):
+    """Q(s, a): observation branch and action branch (ReLU), concatenated, joint layers, scalar."""
+
+    def __init__(
+        self,
+        obs_dim: int,
+        action_dim: int,
+        obs_hidden: Sequence[int],
+        action_hidden: Sequence[int],
+        joint_hidden: Sequence[int],
+    ) -> None:
+        super().__init__()
+        self.obs_branch = mlp([obs_dim, *obs_hidden], last_activation=True)
+        self.action_branch = mlp([action_dim, *action_hidden], last_activation=True)
+        joint_in = (obs_hidden[-1] if obs_hidden else obs_dim) + (
+            action_hidden[-1] if action_hidden else action_dim
+        )
+        self.joint = mlp([joint_in, *joint_hidden, 1], last_activation=False)
+
+    def forward(self, obs: Tensor, action: Tensor) -> Tensor:
+        return self.joint(torch.cat([self.obs_branch(obs), self.action_branch(action)], dim=-1))

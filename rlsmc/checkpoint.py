@@ -1,0 +1,35 @@
+"""Atomic checkpoints (temp file + rename) and their loading with clear errors."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from rlsmc.errors import ConfigError
+from rlsmc.io import atomic_open
+
+FILENAME = "checkpoint.pt"
+
+
+def save_checkpoint(folder: str | Path, state: dict[str, Any]) -> Path:
+    path = Path(folder) / FILENAME
+    with atomic_open(path, "wb") as fh:
+        torch.save(state, fh)
+    return path
+
+
+def load_checkpoint(run_dir: str | Path) -> dict[str, Any]:
+    folder = Path(run_dir)
+    if not folder.is_dir():
+        raise ConfigError(f"trainer.resume={run_dir}: no such run dir")
+    path = folder / FILENAME
+    if not path.is_file():
+        raise ConfigError(f"trainer.resume={run_dir}: no {FILENAME} in that run dir")
+    try:
+        return torch.load(path, map_location="cpu", weights_only=False)
+    except Exception as err:  # a truncated or foreign file
+        raise ConfigError(
+            f"trainer.resume={run_dir}: corrupt {FILENAME} ({type(err).__name__})"
+        ) from None

@@ -1,0 +1,36 @@
+"""TensorBoard logging under one namespace (train/…, eval/…, time/…), env steps on the x-axis."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from torch.utils.tensorboard import SummaryWriter
+
+
+class Logger:
+    def __init__(self, cfg, folder: str | Path, purge_step: int | None = None) -> None:
+        self.figures = bool(cfg.figures)
+        self.writer = (
+            SummaryWriter(str(Path(folder) / "tb"), purge_step=purge_step) if cfg.enabled else None
+        )
+
+    def scalars(self, values: dict[str, float], step: int) -> None:
+        if self.writer is not None:
+            for tag, value in values.items():
+                self.writer.add_scalar(tag, value, step)
+
+    def text(self, tag: str, text: str) -> None:
+        if self.writer is not None:
+            self.writer.add_text(tag, text)
+
+    def figure(self, tag: str, fig, step: int) -> None:
+        if self.writer is not None and self.figures:
+            self.writer.add_figure(tag, fig, step, close=True)
+
+    def hparams(self, hparams: dict, metrics: dict[str, float]) -> None:
+        if self.writer is not None:
+            self.writer.add_hparams(hparams, metrics, run_name=".")
+
+    def close(self) -> None:
+        if self.writer is not None:
+            self.writer.close()

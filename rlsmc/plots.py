@@ -1,0 +1,64 @@
+"""The paper's figures from rollouts (matplotlib, headless)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from torch import Tensor
+
+
+def closed_loop_figure(learned: dict[str, Tensor], nominal: dict[str, Tensor], title: str):
+    """Paper Fig. 4/6: original states with the reference, û and u1; simplified states; the
+    error with the learned term and with the nominal law alone."""
+    lt = {k: v[0].numpy() for k, v in learned.items()}
+    nt = {k: v[0].numpy() for k, v in nominal.items()}
+    t, n = lt["t"], lt["x"].shape[-1]
+    fig, axes = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
+    ax = axes[0]
+    for i in range(n):
+        ax.plot(t, lt["x"][:, i], label=f"$x_{i + 1}$")
+    ax.plot(t, lt["ref"], "k--", label="$x_1^{ref}$")
+    ax.plot(t, lt["u_hat"], label=r"$\hat u(t, x)$", alpha=0.7)
+    ax.plot(t, lt["u1"], label="$u_1$", alpha=0.7)
+    ax.set_title(title)
+    ax.legend(loc="upper right", fontsize=8, ncol=3)
+    ax = axes[1]
+    for i in range(n):
+        ax.plot(t, lt["x_hat"][:, i], label=rf"$\hat x_{i + 1}$")
+    ax.plot(t, lt["ref"], "k--", label="$x_1^{ref}$")
+    ax.set_title("simplified closed loop")
+    ax.legend(loc="upper right", fontsize=8, ncol=3)
+    ax = axes[2]
+    for i in range(n):
+        ax.plot(t, lt["e"][:, i], label=f"$e_{i + 1}$ (with $u_1$)")
+        ax.plot(t, nt["e"][:, i], "--", label=f"$e_{i + 1}$ (nominal only)")
+    ax.set_title("error system")
+    ax.set_xlabel("t [s]")
+    ax.legend(loc="upper right", fontsize=8, ncol=2)
+    fig.tight_layout()
+    return fig
+
+
+def returns_figure(returns: Sequence[Sequence[float]], labels: Sequence[str] | None = None):
+    """Paper Fig. 5: return per episode; several runs give a mean ± std band."""
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    if len(returns) == 1:
+        ax.plot(np.arange(1, len(returns[0]) + 1), returns[0])
+    else:
+        length = min(len(r) for r in returns)
+        arr = np.array([r[:length] for r in returns])
+        mean, std = arr.mean(0), arr.std(0)
+        ep = np.arange(1, length + 1)
+        ax.plot(ep, mean, label=f"mean over {len(returns)} runs")
+        ax.fill_between(ep, mean - std, mean + std, alpha=0.3, label="± std")
+        ax.legend()
+    ax.set_xlabel("episode")
+    ax.set_ylabel("return $G_0$")
+    ax.set_yscale("symlog")
+    fig.tight_layout()
+    return fig

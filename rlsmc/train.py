@@ -1,0 +1,437 @@
+"""The training loop (paper Algorithm 1): collect → buffer → update → log → evaluate → checkpoint.
+
+Every env sample adds B transitions and triggers `updates_per_step` DDPG updates. Episodes end
+by truncation (horizon), the reward bound, or divergence; a finished episode is logged at once
+and the env copy restarts (masked partial reset). Evaluation and checkpoints happen on episode
+boundaries counted over all copies.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import random
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from omegaconf import DictConfig, OmegaConf
+from tensordict import TensorDictBase
+from torchrl.envs import InitTracker, TransformedEnv
+from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+from rlsmc.agent.builders import (
+    make_actor,
+    make_buffer,
+    make_critic,
+    make_exploration,
+    make_loss,
+    make_optimizers,
+    make_target_updater,
+)
+from rlsmc.build import make_loop, make_physics
+from rlsmc.checkpoint import load_checkpoint, save_checkpoint
+from rlsmc.env import make_env, observation_layout
+from rlsmc.errors import ConfigError
+from rlsmc.evaluate import rollout, trajectory_metrics, write_evaluation, zero_policy
+from rlsmc.io import write_json
+from rlsmc.logger import Logger
+from rlsmc.machine import machine_info
+from rlsmc.plots import closed_loop_figure, returns_figure
+from rlsmc.policy_io import save_policy
+
+STORED_KEYS = (
+    "observation",
+    "action",
+    ("next", "observation"),
+    ("next", "reward"),
+    ("next", "done"),
+    ("next", "terminated"),
+    ("next", "truncated"),
+)
+# Settings that may differ between a run and its resumption.
+RESUMABLE_DIFFS = ("trainer.resume", "trainer.progress", "paths.output_dir", "logger")
+
+
+@dataclasses.dataclass
+class Counters:
+    episodes: int = 0
+    env_steps: int = 0
+    updates: int = 0
+    skipped_updates: int = 0
+    diverged_episodes: int = 0
+    episodes_to_threshold: int | None = None
+    wall_time_s: float = 0.0
+    returns: list[float] = dataclasses.field(default_factory=list)
+
+
+def train(cfg: DictConfig) -> dict:
+    """Train DDPG on the coupled plants; returns (and writes) the final metrics."""
+    t_start = time.perf_counter()
+    resume = load_checkpoint(cfg.trainer.resume) if cfg.trainer.resume else None
+    if resume is not None:
+        _check_resumable(resume["config"], cfg)
+    _check_trainer(cfg.trainer, cfg.buffer)
+    torch.set_num_threads(int(cfg.threads))
+    _seed_everything(int(cfg.seed))
+    device = torch.device(cfg.device)
+
+    physics = make_physics(cfg)
+    loop = make_loop(cfg, physics)
+    env = TransformedEnv(make_env(cfg.env, loop, device=device), InitTracker())
+    env.set_seed(int(cfg.seed))
+    surface = physics.smc.a.tolist()
+    actor = make_actor(cfg.actor, env, surface, list(cfg.env.features)).to(device)
+    critic = make_critic(cfg.critic, env).to(device)
+    explore = make_exploration(cfg.exploration, actor, env).to(device)
+    loss = make_loss(cfg.loss, actor, critic)
+    generator = torch.Generator().manual_seed(int(cfg.seed))
+    buffer = make_buffer(cfg.buffer, generator)
+    opt_actor, opt_critic = make_optimizers(cfg.optim, loss)
+    target_updater = make_target_updater(cfg.optim, loss)
+    eval_starts = _eval_starts(cfg, loop.order)
+
+    out = Path(cfg.trainer.resume) if resume is not None else Path(cfg.paths.output_dir)
+    counters = Counters()
+    td = env.reset()
+    if resume is not None:
+        td = _restore(
+            resume, loss, opt_actor, opt_critic, buffer, explore, env, generator, counters
+        )
+    logger = Logger(cfg.logger, out, purge_step=counters.env_steps if resume else None)
+    if resume is None:
+        logger.text("config", f"```yaml\n{OmegaConf.to_yaml(cfg)}\n```")
+
+    def policy(obs: torch.Tensor) -> torch.Tensor:
+        return actor.module(obs.to(device)).reshape(-1).cpu()
+
+    nominal_trajs = _rollout_starts(loop, zero_policy, eval_starts, cfg)
+    grad_clip = cfg.optim.grad_clip
+    params = {
+        "actor": list(loss.actor_network_params.values(True, True)),
+        "critic": list(loss.value_network_params.values(True, True)),
+    }
+
+    def update() -> dict[str, float]:
+        batch = buffer.sample().to(device)
+        out_td = loss(batch)
+        # Only the two losses: DDPGLoss' output also carries pred_value and target_value.
+        total = out_td["loss_actor"] + out_td["loss_value"]
+        opt_actor.zero_grad(set_to_none=True)
+        opt_critic.zero_grad(set_to_none=True)
+        if not torch.isfinite(total):
+            counters.skipped_updates += 1
+            return {}
+        total.backward()
+        if grad_clip is not None:
+            for group in params.values():
+                torch.nn.utils.clip_grad_norm_(group, float(grad_clip))
+        opt_actor.step()
+        opt_critic.step()
+        target_updater.step()
+        counters.updates += 1
+        return {
+            "loss_actor": out_td["loss_actor"].item(),
+            "loss_value": out_td["loss_value"].item(),
+        }
+
+    progress = _progress(cfg, counters.episodes)
+    times = {"env": 0.0, "update": 0.0, "eval": 0.0}
+    losses: list[dict[str, float]] = []
+    t_wall0 = time.perf_counter() - counters.wall_time_s
+    total_episodes = int(cfg.trainer.episodes)
+    while counters.episodes < total_episodes:
+        t0 = time.perf_counter()
+        with torch.no_grad(), set_exploration_type(ExplorationType.RANDOM):
+            td = explore(td)
+        explore[-1].step(env.batch_size[0])  # OU annealing counter
+        step_td, td = env.step_and_maybe_reset(td)
+        transitions = step_td.select(*STORED_KEYS)
+        finite = _finite_rows(transitions)
+        if bool(finite.any()):
+            buffer.extend(transitions[finite].cpu())
+        counters.env_steps += env.batch_size[0]
+        t1 = time.perf_counter()
+        times["env"] += t1 - t0
+        if len(buffer) >= int(cfg.trainer.warmup_steps):
+            for _ in range(int(cfg.trainer.updates_per_step)):
+                losses.append(update())
+        times["update"] += time.perf_counter() - t1
+
+        done = step_td["next", "done"].reshape(-1)
+        for i in done.nonzero().reshape(-1).tolist():
+            counters.episodes += 1
+            ep_return = float(step_td["next", "episode_return"][i])
+            diverged = bool(step_td["next", "diverged"][i])
+            counters.returns.append(ep_return)
+            counters.diverged_episodes += int(diverged)
+            scalars = {
+                "train/episode_return": ep_return,
+                "train/episode_length": int(step_td["next", "step_count"][i]),
+                "train/diverged_episodes": counters.diverged_episodes,
+                "train/skipped_updates": counters.skipped_updates,
+            }
+            kept = [d for d in losses if d]
+            if kept:
+                scalars["train/loss_actor"] = float(np.mean([d["loss_actor"] for d in kept]))
+                scalars["train/loss_value"] = float(np.mean([d["loss_value"] for d in kept]))
+            losses.clear()
+            elapsed = time.perf_counter() - t_wall0
+            scalars.update(_time_scalars(times, counters, elapsed))
+            logger.scalars(scalars, counters.env_steps)
+            progress.update(1)
+            progress.set_postfix(ret=f"{ep_return:.3g}")
+
+            if counters.episodes >= total_episodes:
+                break
+            every = int(cfg.trainer.eval_every)
+            if every and counters.episodes % every == 0:
+                t_eval = time.perf_counter()
+                _evaluate(cfg, loop, policy, eval_starts, nominal_trajs, counters, logger)
+                times["eval"] += time.perf_counter() - t_eval
+            every = int(cfg.trainer.checkpoint_every)
+            if every and counters.episodes % every == 0:
+                counters.wall_time_s = time.perf_counter() - t_wall0
+                _checkpoint(
+                    out,
+                    cfg,
+                    loss,
+                    opt_actor,
+                    opt_critic,
+                    buffer,
+                    explore,
+                    env,
+                    generator,
+                    counters,
+                    td,
+                )
+    progress.close()
+
+    # Final deterministic evaluation, exports and the run's metrics.
+    final = _evaluate(cfg, loop, policy, eval_starts, nominal_trajs, counters, logger, out=out)
+    counters.wall_time_s = time.perf_counter() - t_wall0
+    _export_policy(out, actor, env, cfg, loop.order)
+    logger.figure("train/returns", returns_figure([counters.returns]), counters.env_steps)
+    metrics = {
+        "final": final,
+        "episodes_to_threshold": counters.episodes_to_threshold,
+        "threshold_rms_e1": float(cfg.trainer.threshold_rms_e1),
+        "episodes": counters.episodes,
+        "env_steps": counters.env_steps,
+        "updates": counters.updates,
+        "skipped_updates": counters.skipped_updates,
+        "diverged_episodes": counters.diverged_episodes,
+        "episode_returns": counters.returns,
+        "wall_time_s": counters.wall_time_s,
+        "process_time_s": time.perf_counter() - t_start,
+        "time_split_s": times,
+        "seed": int(cfg.seed),
+        "machine": machine_info(int(cfg.threads)),
+    }
+    write_json(out / "metrics.json", metrics)
+    if cfg.trainer.checkpoint_every:
+        _checkpoint(
+            out, cfg, loss, opt_actor, opt_critic, buffer, explore, env, generator, counters, td
+        )
+    hp = {k: v for k, v in _flat(cfg).items() if isinstance(v, int | float | str | bool)}
+    logger.hparams(hp, {"hparam/rms_e1": final["train_start"]["rms_e"][0]})
+    logger.close()
+    return metrics
+
+
+# -- helpers ------------------------------------------------------------------------------------
+def _check_trainer(cfg, buffer_cfg) -> None:
+    for key in ("episodes", "updates_per_step", "warmup_steps"):
+        if not isinstance(cfg[key], int) or cfg[key] < (1 if key == "episodes" else 0):
+            raise ConfigError(f"trainer.{key}={cfg[key]}: must be a non-negative integer")
+    if cfg.warmup_steps < buffer_cfg.batch_size:
+        raise ConfigError(
+            f"trainer.warmup_steps={cfg.warmup_steps}: must be >= buffer.batch_size"
+            f" ({buffer_cfg.batch_size})"
+        )
+    for key in ("eval_every", "checkpoint_every"):
+        if not isinstance(cfg[key], int) or cfg[key] < 0:
+            raise ConfigError(f"trainer.{key}={cfg[key]}: must be an integer >= 0")
+
+
+def _seed_everything(seed: int) -> None:
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+
+
+def _eval_starts(cfg, order: int) -> dict[str, list[float]]:
+    starts = {name: [float(v) for v in x0] for name, x0 in cfg.eval.starts.items()}
+    if "train_start" not in starts:
+        raise ConfigError("eval.starts.train_start: missing (the threshold is measured there)")
+    for name, x0 in starts.items():
+        if len(x0) != order:
+            raise ConfigError(f"eval.starts.{name}={x0}: needs {order} values")
+    return starts
+
+
+def _rollout_starts(loop, policy, starts: dict[str, list[float]], cfg) -> dict[str, dict]:
+    """One batched rollout over all named starts; returns per-start single-copy trajectories."""
+    x0 = torch.tensor(list(starts.values()), dtype=loop.dtype)
+    xhat0 = x0 if cfg.eval.xhat0 is None else torch.tensor([list(cfg.eval.xhat0)] * len(x0))
+    traj = rollout(
+        loop,
+        policy,
+        x0,
+        xhat0.to(loop.dtype),
+        int(cfg.eval.horizon),
+        cfg.env.features,
+        cfg.env.q,
+        float(cfg.env.q_u),
+    )
+    return {name: {k: v[i : i + 1] for k, v in traj.items()} for i, name in enumerate(starts)}
+
+
+def _evaluate(cfg, loop, policy, starts, nominal, counters, logger, out: Path | None = None):
+    trajs = _rollout_starts(loop, policy, starts, cfg)
+    results = {}
+    for name, traj in trajs.items():
+        m = trajectory_metrics(traj, loop.ts)
+        m.update(
+            ts=loop.ts,
+            substeps=loop.substeps,
+            integrator=loop.integrator,
+            x0=traj["x"][0, 0].tolist(),
+            xhat0=traj["x_hat"][0, 0].tolist(),
+            horizon=int(cfg.eval.horizon),
+            controller="policy",
+        )
+        results[name] = m
+        logger.scalars(
+            {
+                f"eval/{name}/rms_e1": m["rms_e"][0],
+                f"eval/{name}/rms_track": m["rms_track"],
+                f"eval/{name}/return": m["return"],
+                f"eval/{name}/tv_u": m["tv_u"],
+            },
+            counters.env_steps,
+        )
+        logger.figure(
+            f"eval/{name}", closed_loop_figure(traj, nominal[name], name), counters.env_steps
+        )
+        if out is not None:
+            write_evaluation(out / f"eval_{name}", traj, m)
+    rms = results["train_start"]["rms_e"][0]
+    if counters.episodes_to_threshold is None and rms <= float(cfg.trainer.threshold_rms_e1):
+        counters.episodes_to_threshold = counters.episodes
+    return results
+
+
+def _finite_rows(td: TensorDictBase) -> torch.Tensor:
+    ok = torch.ones(td.batch_size, dtype=torch.bool, device=td.device)
+    for value in td.values(True, True):
+        if value.is_floating_point():
+            ok &= torch.isfinite(value).reshape(*td.batch_size, -1).all(-1)
+    return ok
+
+
+def _time_scalars(times: dict[str, float], counters: Counters, elapsed: float) -> dict:
+    total = max(elapsed, 1e-9)
+    return {
+        "time/env_steps_per_s": counters.env_steps / total,
+        "time/updates_per_s": counters.updates / total,
+        "time/share_update": times["update"] / total,
+        "time/share_env": times["env"] / total,
+        "time/share_eval": times["eval"] / total,
+        "time/wall_s": elapsed,
+    }
+
+
+def _progress(cfg, initial: int):
+    from tqdm import tqdm
+
+    return tqdm(
+        total=int(cfg.trainer.episodes),
+        initial=initial,
+        unit="ep",
+        disable=not cfg.trainer.progress,
+        dynamic_ncols=True,
+    )
+
+
+def _export_policy(out: Path, actor, env, cfg, order: int) -> None:
+    obs_dim = env.observation_spec["observation"].shape[-1]
+    example = torch.zeros(2, obs_dim)
+    module = actor.module.to("cpu")
+    meta = {
+        "features": list(cfg.env.features),
+        "observation": observation_layout(list(cfg.env.features), order),
+        "obs_dim": obs_dim,
+        "output": "u1",
+        "actor": cfg.actor.name,
+        "surface": [float(a) for a in cfg.smc.surface],
+        "ts": float(cfg.env.ts),
+        "forward": "forward(obs: Tensor[B, obs_dim] float32) -> Tensor[B, 1] (u1)",
+    }
+    save_policy(out, module, example, meta)
+    actor.module.to(cfg.device)
+
+
+def _flat(cfg) -> dict:
+    def walk(node, prefix):
+        for k, v in node.items():
+            key = f"{prefix}{k}"
+            if isinstance(v, dict):
+                yield from walk(v, key + ".")
+            else:
+                yield key, v
+
+    container = OmegaConf.to_container(cfg, resolve=True)
+    return dict(walk(container, ""))
+
+
+def _check_resumable(saved: dict, cfg) -> None:
+    now = {k: v for k, v in _flat(cfg).items()}
+    for key, value in saved.items():
+        if key.startswith(RESUMABLE_DIFFS):
+            continue
+        if now.get(key) != value:
+            raise ConfigError(
+                f"{key}={now.get(key)!r}: differs from the checkpoint's {value!r}; "
+                "a resumed run must use the same configuration"
+            )
+
+
+def _checkpoint(
+    out, cfg, loss, opt_actor, opt_critic, buffer, explore, env, generator, counters, td
+) -> None:
+    state = {
+        "config": _flat(cfg),
+        "loss": loss.state_dict(),
+        "opt_actor": opt_actor.state_dict(),
+        "opt_critic": opt_critic.state_dict(),
+        "buffer": buffer.state_dict(),
+        "explore": explore.state_dict(),
+        "carrier": td.cpu().clone(),
+        "counters": dataclasses.asdict(counters),
+        "rng": {
+            "torch": torch.get_rng_state(),
+            "numpy": np.random.get_state(),
+            "python": random.getstate(),
+            "buffer": generator.get_state(),
+            "env": env.base_env.rng.get_state(),
+        },
+    }
+    save_checkpoint(out, state)
+
+
+def _restore(state, loss, opt_actor, opt_critic, buffer, explore, env, generator, counters):
+    loss.load_state_dict(state["loss"])
+    opt_actor.load_state_dict(state["opt_actor"])
+    opt_critic.load_state_dict(state["opt_critic"])
+    buffer.load_state_dict(state["buffer"])
+    explore.load_state_dict(state["explore"])
+    for key, value in state["counters"].items():
+        setattr(counters, key, value)
+    rng = state["rng"]
+    torch.set_rng_state(rng["torch"])
+    np.random.set_state(rng["numpy"])
+    random.setstate(rng["python"])
+    generator.set_state(rng["buffer"])
+    env.base_env.rng.set_state(rng["env"])
+    return state["carrier"].to(env.device)

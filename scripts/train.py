@@ -1,0 +1,16 @@
+"""Train the SMC + DDPG controller: python scripts/train.py +exp=paper"""
+
+import hydra
+from omegaconf import DictConfig
+
+from rlsmc.cli import run
+from rlsmc.train import train
+
+
+@hydra.main(config_path="../conf", config_name="train", version_base="1.3")
+def main(cfg: DictConfig) -> float:
+    return run(train, cfg)["final"]["train_start"]["rms_e"][0]
+
+
+if __name__ == "__main__":
+    main()
