@@ -173,7 +173,9 @@ class CoupledPlantEnv(EnvBase):
         X_next = torch.where(diverged[:, None, None], X_next.nan_to_num(lim, lim, -lim), X_next)
         X_next = X_next.clamp(-lim, lim)
         e = self.plants.error(X_next)
-        reward = step_reward(e, u1_finite, self.q, self.q_u)
+        # A diverged env's action is penalised at most at the bound, so q_u·u1² stays finite.
+        u1_cost = torch.where(diverged, u1_finite.clamp(-lim, lim), u1_finite)
+        reward = step_reward(e, u1_cost, self.q, self.q_u)
         ret = tensordict["episode_return"].squeeze(-1).to(self.plants.dtype) + reward
         steps = tensordict["step_count"] + 1
         terminated = diverged.clone()
