@@ -1,0 +1,34 @@
+"""Shared test setup: one torch thread, and Hydra composition of the project's configs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+from omegaconf import DictConfig, open_dict
+
+ROOT = Path(__file__).resolve().parents[1]
+CONF = ROOT / "conf"
+
+torch.set_num_threads(1)
+
+
+def compose_config(
+    name: str = "train", overrides: list[str] | None = None, out: Path | None = None
+) -> DictConfig:
+    """Compose conf/<name>.yaml with overrides; paths.output_dir points at `out` (or a dummy)."""
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        cfg = compose(name, overrides=list(overrides or []))
+    with open_dict(cfg):
+        cfg.paths.output_dir = str(out) if out is not None else "/nonexistent-run-dir"
+    return cfg
+
+
+@pytest.fixture
+def make_cfg(tmp_path):
+    def _make(*overrides: str, name: str = "train") -> DictConfig:
+        return compose_config(name, list(overrides), tmp_path / "run")
+
+    return _make

@@ -1,0 +1,109 @@
+"""Checkpoints: a run killed with SIGKILL at any moment and resumed ends exactly like an
+uninterrupted run of the same seed (CPU)."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from .conftest import ROOT
+
+ARGS = [
+    "+exp=smoke",
+    "trainer.episodes=8",
+    "trainer.checkpoint_every=1",
+    "trainer.eval_every=1",
+    "logger.figures=false",
+]
+COMPARED = (
+    "final",
+    "episode_returns",
+    "episodes_to_threshold",
+    "episodes",
+    "env_steps",
+    "updates",
+    "diverged_episodes",
+    "skipped_updates",
+    "seed",
+)
+
+
+def _train(*args: str) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, str(ROOT / "scripts" / "train.py"), *ARGS, *args],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def _result(run_dir: Path) -> dict:
+    metrics = json.loads((run_dir / "metrics.json").read_text())
+    return {k: metrics[k] for k in COMPARED}
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory) -> dict:
+    run_dir = tmp_path_factory.mktemp("ref") / "run"
+    proc = _train(f"hydra.run.dir={run_dir}")
+    assert proc.wait(timeout=300) == 0, proc.stderr.read()
+    return _result(run_dir)
+
+
+@pytest.mark.parametrize("kill_after_s", [2.5, 3.5, 4.5])
+def test_sigkill_then_resume_matches_uninterrupted(reference, tmp_path, kill_after_s):
+    run_dir = tmp_path / "run"
+    proc = _train(f"hydra.run.dir={run_dir}")
+    time.sleep(kill_after_s)
+    killed = proc.poll() is None
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    attempts = 0
+    while not (run_dir / "metrics.json").exists() or not _complete(run_dir):
+        attempts += 1
+        assert attempts < 10
+        if (run_dir / "checkpoint.pt").exists():
+            proc = _train(f"trainer.resume={run_dir}", f"hydra.run.dir={tmp_path / f'r{attempts}'}")
+        else:  # killed before the first checkpoint: nothing to resume, start again
+            proc = _train(f"hydra.run.dir={run_dir}")
+        assert proc.wait(timeout=300) == 0, proc.stderr.read()
+    assert _result(run_dir) == reference
+    assert killed or (run_dir / "metrics.json").exists()
+
+
+def _complete(run_dir: Path) -> bool:
+    return json.loads((run_dir / "metrics.json").read_text())["episodes"] == 8
+
+
+def test_resume_from_a_missing_dir_is_one_line(tmp_path):
+    proc = _train(f"trainer.resume={tmp_path / 'gone'}", f"hydra.run.dir={tmp_path / 'r'}")
+    assert proc.wait(timeout=120) == 2
+    assert proc.stderr.read().strip().splitlines() == [
+        f"rlsmc: error: trainer.resume={tmp_path / 'gone'}: no such run dir"
+    ]
+
+
+def test_resume_from_a_corrupt_checkpoint_is_one_line(tmp_path):
+    (tmp_path / "old").mkdir()
+    (tmp_path / "old" / "checkpoint.pt").write_bytes(b"not a checkpoint")
+    proc = _train(f"trainer.resume={tmp_path / 'old'}", f"hydra.run.dir={tmp_path / 'r'}")
+    assert proc.wait(timeout=120) == 2
+    err = proc.stderr.read().strip().splitlines()
+    assert len(err) == 1 and "corrupt checkpoint.pt" in err[0]
+
+
+def test_resume_with_another_config_is_refused(tmp_path):
+    run_dir = tmp_path / "run"
+    proc = _train(f"hydra.run.dir={run_dir}", "trainer.episodes=2")
+    assert proc.wait(timeout=300) == 0
+    proc = _train(f"trainer.resume={run_dir}", "env.q_u=0.5", f"hydra.run.dir={tmp_path / 'r'}")
+    assert proc.wait(timeout=120) == 2
+    err = proc.stderr.read().strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("rlsmc: error: ") and "env.q_u=0.5" in err[0]
