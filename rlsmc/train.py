@@ -61,6 +61,8 @@ class Counters:
     skipped_updates: int = 0
     diverged_episodes: int = 0
     episodes_to_threshold: int | None = None
+    best_rms_e1: float = float("inf")  # best deterministic RMS e1 from the training start
+    best_episode: int | None = None
     wall_time_s: float = 0.0
     returns: list[float] = dataclasses.field(default_factory=list)
 
@@ -72,6 +74,7 @@ def train(cfg: DictConfig) -> dict:
     if resume is not None:
         _check_resumable(resume["config"], cfg)
     _check_trainer(cfg.trainer, cfg.buffer)
+    keep_best = cfg.trainer.keep == "best"
     torch.set_num_threads(int(cfg.threads))
     _seed_everything(int(cfg.seed))
     device = torch.device(cfg.device)
@@ -93,17 +96,36 @@ def train(cfg: DictConfig) -> dict:
 
     out = Path(cfg.trainer.resume) if resume is not None else Path(cfg.paths.output_dir)
     counters = Counters()
+    best: dict[str, dict] = {}  # the actor weights that scored counters.best_rms_e1
     td = env.reset()
     if resume is not None:
         td = _restore(
             resume, loss, opt_actor, opt_critic, buffer, explore, env, generator, counters
         )
+        best.update(resume["best"])
     logger = Logger(cfg.logger, out, purge_step=counters.env_steps if resume else None)
     if resume is None:
         logger.text("config", f"```yaml\n{OmegaConf.to_yaml(cfg)}\n```")
 
     def policy(obs: torch.Tensor) -> torch.Tensor:
         return actor.module(obs.to(device)).reshape(-1).cpu()
+
+    def evaluate(out_dir: Path | None = None, log: bool = True) -> dict:
+        results = _evaluate(
+            cfg,
+            loop,
+            policy,
+            eval_starts,
+            nominal_trajs,
+            counters,
+            logger if log else None,
+            out=out_dir,
+        )
+        rms = results["train_start"]["rms_e"][0]
+        if rms < counters.best_rms_e1:  # NaN never wins
+            counters.best_rms_e1, counters.best_episode = rms, counters.episodes
+            best["actor"] = {k: v.detach().clone() for k, v in actor.module.state_dict().items()}
+        return results
 
     nominal_trajs = _rollout_starts(loop, zero_policy, eval_starts, cfg)
     grad_clip = cfg.optim.grad_clip
@@ -134,6 +156,27 @@ def train(cfg: DictConfig) -> dict:
             "loss_actor": out_td["loss_actor"].item(),
             "loss_value": out_td["loss_value"].item(),
         }
+
+    def checkpoint(carrier: TensorDictBase) -> None:
+        state = {
+            "config": _flat(cfg),
+            "loss": loss.state_dict(),
+            "opt_actor": opt_actor.state_dict(),
+            "opt_critic": opt_critic.state_dict(),
+            "buffer": buffer.state_dict(),
+            "explore": explore.state_dict(),
+            "carrier": carrier.cpu().clone(),
+            "counters": dataclasses.asdict(counters),
+            "best": best,
+            "rng": {
+                "torch": torch.get_rng_state(),
+                "numpy": np.random.get_state(),
+                "python": random.getstate(),
+                "buffer": generator.get_state(),
+                "env": env.base_env.rng.get_state(),
+            },
+        }
+        save_checkpoint(out, state)
 
     progress = _progress(cfg, counters.episodes)
     times = {"env": 0.0, "update": 0.0, "eval": 0.0}
@@ -187,34 +230,28 @@ def train(cfg: DictConfig) -> dict:
             every = int(cfg.trainer.eval_every)
             if every and counters.episodes % every == 0:
                 t_eval = time.perf_counter()
-                _evaluate(cfg, loop, policy, eval_starts, nominal_trajs, counters, logger)
+                evaluate()
                 times["eval"] += time.perf_counter() - t_eval
             every = int(cfg.trainer.checkpoint_every)
             if every and counters.episodes % every == 0:
                 counters.wall_time_s = time.perf_counter() - t_wall0
-                _checkpoint(
-                    out,
-                    cfg,
-                    loss,
-                    opt_actor,
-                    opt_critic,
-                    buffer,
-                    explore,
-                    env,
-                    generator,
-                    counters,
-                    td,
-                )
+                checkpoint(td)
     progress.close()
 
-    # Final deterministic evaluation, exports and the run's metrics.
-    final = _evaluate(cfg, loop, policy, eval_starts, nominal_trajs, counters, logger, out=out)
+    # Final deterministic evaluation (of the last policy, or of the best evaluated one when
+    # trainer.keep=best: selected on the training start only), exports and the run's metrics.
+    final = evaluate(out_dir=None if keep_best else out)
+    if keep_best and "actor" in best:
+        actor.module.load_state_dict(best["actor"])
+        final = evaluate(out_dir=out, log=False)
     counters.wall_time_s = time.perf_counter() - t_wall0
     _export_policy(out, actor, env, cfg, loop.order)
     logger.figure("train/returns", returns_figure([counters.returns]), counters.env_steps)
     metrics = {
         "final": final,
         "episodes_to_threshold": counters.episodes_to_threshold,
+        "policy_kept": cfg.trainer.keep,
+        "policy_episode": counters.best_episode if keep_best else counters.episodes,
         "threshold_rms_e1": float(cfg.trainer.threshold_rms_e1),
         "episodes": counters.episodes,
         "env_steps": counters.env_steps,
@@ -230,9 +267,7 @@ def train(cfg: DictConfig) -> dict:
     }
     write_json(out / "metrics.json", metrics)
     if cfg.trainer.checkpoint_every:
-        _checkpoint(
-            out, cfg, loss, opt_actor, opt_critic, buffer, explore, env, generator, counters, td
-        )
+        checkpoint(td)
     hp = {k: v for k, v in _flat(cfg).items() if isinstance(v, int | float | str | bool)}
     logger.hparams(hp, {"hparam/rms_e1": final["train_start"]["rms_e"][0]})
     logger.close()
@@ -249,6 +284,8 @@ def _check_trainer(cfg, buffer_cfg) -> None:
             f"trainer.warmup_steps={cfg.warmup_steps}: must be >= buffer.batch_size"
             f" ({buffer_cfg.batch_size})"
         )
+    if cfg.keep not in ("last", "best"):
+        raise ConfigError(f"trainer.keep={cfg.keep!r}: must be 'last' or 'best'")
     for key in ("eval_every", "checkpoint_every"):
         if not isinstance(cfg[key], int) or cfg[key] < 0:
             raise ConfigError(f"trainer.{key}={cfg[key]}: must be an integer >= 0")
@@ -302,6 +339,10 @@ def _evaluate(cfg, loop, policy, starts, nominal, counters, logger, out: Path | 
             controller="policy",
         )
         results[name] = m
+        if out is not None:
+            write_evaluation(out / f"eval_{name}", traj, m)
+        if logger is None:
+            continue
         logger.scalars(
             {
                 f"eval/{name}/rms_e1": m["rms_e"][0],
@@ -314,8 +355,6 @@ def _evaluate(cfg, loop, policy, starts, nominal, counters, logger, out: Path | 
         logger.figure(
             f"eval/{name}", closed_loop_figure(traj, nominal[name], name), counters.env_steps
         )
-        if out is not None:
-            write_evaluation(out / f"eval_{name}", traj, m)
     rms = results["train_start"]["rms_e"][0]
     if counters.episodes_to_threshold is None and rms <= float(cfg.trainer.threshold_rms_e1):
         counters.episodes_to_threshold = counters.episodes
@@ -395,29 +434,6 @@ def _check_resumable(saved: dict, cfg) -> None:
                 f"{key}={now.get(key)!r}: differs from the checkpoint's {value!r}; "
                 "a resumed run must use the same configuration"
             )
-
-
-def _checkpoint(
-    out, cfg, loss, opt_actor, opt_critic, buffer, explore, env, generator, counters, td
-) -> None:
-    state = {
-        "config": _flat(cfg),
-        "loss": loss.state_dict(),
-        "opt_actor": opt_actor.state_dict(),
-        "opt_critic": opt_critic.state_dict(),
-        "buffer": buffer.state_dict(),
-        "explore": explore.state_dict(),
-        "carrier": td.cpu().clone(),
-        "counters": dataclasses.asdict(counters),
-        "rng": {
-            "torch": torch.get_rng_state(),
-            "numpy": np.random.get_state(),
-            "python": random.getstate(),
-            "buffer": generator.get_state(),
-            "env": env.base_env.rng.get_state(),
-        },
-    }
-    save_checkpoint(out, state)
 
 
 def _restore(state, loss, opt_actor, opt_critic, buffer, explore, env, generator, counters):

@@ -1,8 +1,11 @@
 episodes: 200          # N_ep
 updates_per_step: 1    # Algorithm 1: one update per env sample
 warmup_steps: 70       # env steps collected before the first update (>= buffer.batch_size)
-eval_every: 10         # episodes between deterministic evaluations (0: only at the end)
+eval_every: 5          # episodes between deterministic evaluations (0: only at the end)
 threshold_rms_e1: 0.1  # episodes_to_threshold: first evaluated episode with RMS e1 <= this
+# Policy exported and finally evaluated: the last one, or the best periodic evaluation's
+# (selected on RMS e1 from the training start; the generalisation start stays held out).
+keep: last
 checkpoint_every: 10   # episodes between checkpoints (0: none)
 resume: null           # a run dir to continue
 progress: true         # progress bar on stderr
