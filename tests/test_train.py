@@ -186,3 +186,22 @@ def test_multirun_into_a_temp_dir(tmp_path):
     assert len(jobs) == 2
     seeds = sorted(json.loads((j / "metrics.json").read_text())["seed"] for j in jobs)
     assert seeds == [0, 1]
+
+
+def test_keep_best_exports_the_best_evaluated_policy(make_cfg, tmp_path):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    cfg = make_cfg("+exp=smoke", "trainer.episodes=5", "trainer.eval_every=1", "trainer.keep=best")
+    metrics = train(cfg)
+    acc = EventAccumulator(str(Path(cfg.paths.output_dir) / "tb"))
+    acc.Reload()
+    evals = [e.value for e in acc.Scalars("eval/train_start/rms_e1")]
+    assert len(evals) == 5  # episodes 1..4 and the final one
+    best = min(range(len(evals)), key=evals.__getitem__)
+    final = metrics["final"]["train_start"]["rms_e"][0]
+    assert final == pytest.approx(evals[best], rel=1e-5)
+    assert metrics["policy_episode"] == best + 1
+    exported = json.loads(
+        (Path(cfg.paths.output_dir) / "eval_train_start" / "metrics.json").read_text()
+    )
+    assert exported["rms_e"][0] == pytest.approx(final, rel=1e-12)
