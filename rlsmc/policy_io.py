@@ -17,7 +17,9 @@ def save_policy(
     folder: str | Path, module: torch.nn.Module, example: torch.Tensor, meta: dict
 ) -> None:
     folder = Path(folder)
-    with warnings.catch_warnings():  # TorchScript is deprecated upstream but still the portable form
+    with (
+        warnings.catch_warnings()
+    ):  # TorchScript is deprecated upstream but still the portable form
         warnings.simplefilter("ignore", FutureWarning)
         scripted = torch.jit.trace(module.eval(), example, check_trace=False)
         with atomic_open(folder / "policy.pt", "wb") as fh:
