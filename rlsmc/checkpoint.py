@@ -11,6 +11,19 @@ from rlsmc.errors import ConfigError
 from rlsmc.io import atomic_open
 
 FILENAME = "checkpoint.pt"
+# What rlsmc.train writes and reads back (see train._checkpoint).
+KEYS = (
+    "config",
+    "loss",
+    "opt_actor",
+    "opt_critic",
+    "buffer",
+    "explore",
+    "carrier",
+    "counters",
+    "best",
+    "rng",
+)
 
 
 def save_checkpoint(folder: str | Path, state: dict[str, Any]) -> Path:
@@ -28,8 +41,15 @@ def load_checkpoint(run_dir: str | Path) -> dict[str, Any]:
     if not path.is_file():
         raise ConfigError(f"trainer.resume={run_dir}: no {FILENAME} in that run dir")
     try:
-        return torch.load(path, map_location="cpu", weights_only=False)
+        state = torch.load(path, map_location="cpu", weights_only=False)
     except Exception as err:  # a truncated or foreign file
         raise ConfigError(
             f"trainer.resume={run_dir}: corrupt {FILENAME} ({type(err).__name__})"
         ) from None
+    missing = [k for k in KEYS if not isinstance(state, dict) or k not in state]
+    if missing:
+        raise ConfigError(
+            f"trainer.resume={run_dir}: corrupt {FILENAME} (no {missing[0]!r}; not written by"
+            " rlsmc's training)"
+        )
+    return state

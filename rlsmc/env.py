@@ -22,6 +22,7 @@ from torchrl.envs import EnvBase
 from rlsmc.coupled import ORIGINAL, SIMPLIFIED, CoupledPlants
 
 FEATURES = ("e", "x", "x_hat", "ref", "t")
+BOUND_ON = ("step", "return")
 
 
 def observation_layout(features: Sequence[str], order: int) -> list[str]:
@@ -218,7 +219,7 @@ def make_env(cfg, plants: CoupledPlants, device: str | torch.device = "cpu") -> 
         raise ConfigError(f"env.q={q}: needs {n} weights, each >= 0")
     if float(cfg.q_u) < 0:
         raise ConfigError(f"env.q_u={cfg.q_u}: must be >= 0")
-    if cfg.bound_on not in ("step", "return"):
+    if cfg.bound_on not in BOUND_ON:
         raise ConfigError(f"env.bound_on={cfg.bound_on!r}: must be 'step' or 'return'")
     for key in ("x0", "xhat0", "x0_low", "x0_high"):
         value = cfg.get(key)

@@ -9,12 +9,16 @@ from rlsmc.build import make_loop, make_physics
 from rlsmc.errors import ConfigError
 from rlsmc.evaluate import evaluate_start, write_evaluation, zero_policy
 from rlsmc.policy_io import load_policy
+from rlsmc.schema import STR, TRAIN, one_of, optional, validate_config
 
 CONTROLLERS = ("nominal", "oracle", "policy")
+# conf/evaluate.yaml: the training config plus what to evaluate.
+SCHEMA = {**TRAIN, "controller": one_of(CONTROLLERS), "policy": {"run_dir": optional(STR)}}
 
 
 def evaluate(cfg: DictConfig) -> dict:
     """Evaluate cfg.controller from cfg.eval.x0; writes trajectory.csv and metrics.json."""
+    validate_config(cfg, SCHEMA)
     if cfg.controller not in CONTROLLERS:
         raise ConfigError(f"controller={cfg.controller!r}: must be one of {', '.join(CONTROLLERS)}")
     torch.set_num_threads(int(cfg.threads))

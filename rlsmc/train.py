@@ -39,6 +39,7 @@ from rlsmc.logger import Logger
 from rlsmc.machine import machine_info
 from rlsmc.plots import closed_loop_figure, returns_figure
 from rlsmc.policy_io import save_policy
+from rlsmc.schema import validate_config
 
 STORED_KEYS = (
     "observation",
@@ -70,6 +71,7 @@ class Counters:
 def train(cfg: DictConfig) -> dict:
     """Train DDPG on the coupled plants; returns (and writes) the final metrics."""
     t_start = time.perf_counter()
+    validate_config(cfg)
     resume = load_checkpoint(cfg.trainer.resume) if cfg.trainer.resume else None
     if resume is not None:
         _check_resumable(resume["config"], cfg)
@@ -77,7 +79,7 @@ def train(cfg: DictConfig) -> dict:
     keep_best = cfg.trainer.keep == "best"
     torch.set_num_threads(int(cfg.threads))
     _seed_everything(int(cfg.seed))
-    device = torch.device(cfg.device)
+    device = _device(cfg.device)
 
     physics = make_physics(cfg)
     loop = make_loop(cfg, physics)
@@ -163,7 +165,7 @@ def train(cfg: DictConfig) -> dict:
             "loss": loss.state_dict(),
             "opt_actor": opt_actor.state_dict(),
             "opt_critic": opt_critic.state_dict(),
-            "buffer": buffer.state_dict(),
+            "buffer": _buffer_state(buffer),
             "explore": explore.state_dict(),
             "carrier": carrier.cpu().clone(),
             "counters": dataclasses.asdict(counters),
@@ -291,6 +293,12 @@ def _check_trainer(cfg, buffer_cfg) -> None:
             raise ConfigError(f"trainer.{key}={cfg[key]}: must be an integer >= 0")
 
 
+def _device(name: str) -> torch.device:
+    if name.startswith("cuda") and not torch.cuda.is_available():
+        raise ConfigError(f"device={name!r}: CUDA is not available on this machine")
+    return torch.device(name)
+
+
 def _seed_everything(seed: int) -> None:
     random.seed(seed)
     np.random.seed(seed)
@@ -298,6 +306,8 @@ def _seed_everything(seed: int) -> None:
 
 
 def _eval_starts(cfg, order: int) -> dict[str, list[float]]:
+    if cfg.eval.horizon < 1:
+        raise ConfigError(f"eval.horizon={cfg.eval.horizon}: must be an integer >= 1")
     starts = {name: [float(v) for v in x0] for name, x0 in cfg.eval.starts.items()}
     if "train_start" not in starts:
         raise ConfigError("eval.starts.train_start: missing (the threshold is measured there)")
@@ -434,6 +444,15 @@ def _check_resumable(saved: dict, cfg) -> None:
                 f"{key}={now.get(key)!r}: differs from the checkpoint's {value!r}; "
                 "a resumed run must use the same configuration"
             )
+
+
+def _buffer_state(buffer) -> dict:
+    """The buffer's state with the storage's unwritten rows zeroed: LazyTensorStorage allocates
+    them with torch.empty, so they would carry arbitrary (possibly non-finite) bytes."""
+    storage = buffer.storage
+    if storage.initialized and len(storage) < storage.max_size:
+        storage._storage[len(storage) :].zero_()  # rows never sampled, overwritten when written
+    return buffer.state_dict()
 
 
 def _restore(state, loss, opt_actor, opt_critic, buffer, explore, env, generator, counters):

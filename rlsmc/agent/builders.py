@@ -18,6 +18,8 @@ from rlsmc.env import observation_layout
 from rlsmc.errors import ConfigError
 
 ACTORS = ("smc_head", "mlp")
+SQUASHES = ("tanh", "sigmoid")
+LOSS_FUNCTIONS = ("l2", "l1", "smooth_l1")  # torchrl's distance_loss
 
 
 def _obs_dim(env: EnvBase) -> int:
@@ -46,7 +48,7 @@ def make_actor(
     if cfg.name == "mlp":
         net: nn.Module = MLPActor(_obs_dim(env), hidden, linear)
     else:
-        if cfg.squash not in ("tanh", "sigmoid"):
+        if cfg.squash not in SQUASHES:
             raise ConfigError(f"actor.squash={cfg.squash!r}: must be 'tanh' or 'sigmoid'")
         if not float(cfg.mu_scale) > 0:
             raise ConfigError(f"actor.mu_scale={cfg.mu_scale}: must be > 0")
@@ -78,6 +80,10 @@ def make_exploration(cfg, actor: TensorDictModule, env: EnvBase) -> TensorDictSe
     for key in ("sigma", "theta", "dt"):
         if not float(cfg[key]) >= 0:
             raise ConfigError(f"exploration.{key}={cfg[key]}: must be >= 0")
+    if not isinstance(cfg.annealing_steps, int) or cfg.annealing_steps < 1:
+        raise ConfigError(
+            f"exploration.annealing_steps={cfg.annealing_steps}: must be an integer >= 1"
+        )
     ou = OrnsteinUhlenbeckProcessModule(
         spec=env.action_spec,
         sigma=float(cfg.sigma),
@@ -94,6 +100,10 @@ def make_loss(cfg, actor: TensorDictModule, critic: ValueOperator) -> DDPGLoss:
     """DDPGLoss with target actor and critic and a TD(0) estimator with discount gamma."""
     if not 0 < float(cfg.gamma) <= 1:
         raise ConfigError(f"loss.gamma={cfg.gamma}: must be in (0, 1]")
+    if cfg.loss_function not in LOSS_FUNCTIONS:
+        raise ConfigError(
+            f"loss.loss_function={cfg.loss_function!r}: must be one of {', '.join(LOSS_FUNCTIONS)}"
+        )
     loss = DDPGLoss(
         actor, critic, loss_function=cfg.loss_function, delay_actor=True, delay_value=True
     )
@@ -122,6 +132,10 @@ def make_optimizers(cfg, loss: DDPGLoss) -> tuple[torch.optim.Adam, torch.optim.
     for key in ("actor_lr", "critic_lr"):
         if not float(cfg[key]) > 0:
             raise ConfigError(f"optim.{key}={cfg[key]}: must be > 0")
+    if not float(cfg.weight_decay) >= 0:
+        raise ConfigError(f"optim.weight_decay={cfg.weight_decay}: must be >= 0")
+    if cfg.grad_clip is not None and not float(cfg.grad_clip) > 0:
+        raise ConfigError(f"optim.grad_clip={cfg.grad_clip}: must be > 0 or null")
     kw = {"weight_decay": float(cfg.weight_decay)}
     actor = torch.optim.Adam(
         list(loss.actor_network_params.values(True, True)), lr=float(cfg.actor_lr), **kw

@@ -30,12 +30,16 @@ def make_plants(cfg: DictConfig | dict[str, Any]) -> tuple[NormalFormPlant, Norm
     scale = node.get("mismatch", 1.0)
     if not isinstance(scale, int | float) or scale < 0:
         raise ConfigError(f"plant.mismatch={scale!r}: must be a number >= 0")
-    true = interpolate(model, true, float(scale))
     for plant, where in ((true, "plant.truth"), (model, "plant.model")):
         try:
             plant.validate(where)
         except ValueError as err:
             raise ConfigError(str(err)) from None
+    true = interpolate(model, true, float(scale))
+    try:
+        true.validate("plant.truth")
+    except ValueError as err:  # a valid truth and model, but the mismatch extrapolates too far
+        raise ConfigError(f"plant.mismatch={scale:g}: the simulated truth breaks {err}") from None
     if true.order != model.order:
         raise ConfigError(f"plant.model: order {model.order} differs from the truth's {true.order}")
     return true, model

@@ -9,6 +9,8 @@ from rlsmc.smc.nominal import NominalSMC
 from rlsmc.smc.oracle import OracleSMC
 from rlsmc.smc.surface import as_coefficients, sigma, validate_surface
 
+G_MIN = 1e-9  # |g| of the simplified model at x = 0 below this counts as zero
+
 
 def make_smc(cfg, model, reference) -> NominalSMC:
     """The nominal SMC on the simplified model from the `smc` node (surface, mu)."""
@@ -20,8 +22,11 @@ def make_smc(cfg, model, reference) -> NominalSMC:
     if not float(cfg.mu) > 0:
         raise ConfigError(f"smc.mu={cfg.mu}: must be > 0")
     g0 = model.g(torch.zeros(()), torch.zeros(model.order, dtype=torch.float64))
-    if not bool((g0.abs() > 1e-9).all()):
-        raise ConfigError(f"plant.model: g = {g0.item():g} at x = 0; the nominal law divides by g")
+    if not bool((g0.abs() > G_MIN).all()):
+        raise ConfigError(
+            f"plant.model: g(0)={g0.item():g}: |g| must be > {G_MIN:g}"
+            " (the nominal law divides by g)"
+        )
     return NominalSMC(model, reference, as_coefficients(surface), float(cfg.mu))
 
 
