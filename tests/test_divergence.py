@@ -1,0 +1,76 @@
+"""Divergence: a violently mismatched plant blows up in every episode; each such episode ends,
+is counted (metrics.json and TensorBoard), and nothing non-finite reaches the replay buffer, the
+weights or the optimisers; training runs to the end."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import torch
+from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+from rlsmc.train import train
+
+EPISODES = 12
+CASES = {
+    # x2' = (… + u)/m with m = 1e-4: RK4 overflows to NaN within the first sample.
+    "nan_at_once": ["plant.truth.m=1e-4"],
+    # x1'' ≈ 3750·x1: finite for two samples, then NaN inside the third.
+    "nan_mid_episode": ["plant.truth.k=-3000", "plant.truth.b=0", "env.bound=null"],
+    # the same growth stopped by |x| > divergence_bound while still finite.
+    "out_of_bound": [
+        "plant.truth.k=-3000",
+        "plant.truth.b=0",
+        "env.bound=null",
+        "env.divergence_bound=10",
+    ],
+}
+
+
+def _floats(obj, where=""):
+    """Every floating tensor in a nested checkpoint structure, with its path."""
+    if isinstance(obj, torch.Tensor):
+        if obj.is_floating_point():
+            yield where, obj
+    elif isinstance(obj, dict):
+        for k, v in obj.items():
+            yield from _floats(v, f"{where}.{k}")
+    elif isinstance(obj, list | tuple):
+        for i, v in enumerate(obj):
+            yield from _floats(v, f"{where}[{i}]")
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_training_survives_a_diverging_plant(case, make_cfg, tmp_path):
+    cfg = make_cfg("+exp=smoke", f"trainer.episodes={EPISODES}", *CASES[case])
+    metrics = train(cfg)
+    run = tmp_path / "run"
+
+    assert metrics["episodes"] == EPISODES
+    assert metrics["diverged_episodes"] == EPISODES  # every episode blows up within 10 samples
+    assert metrics["env_steps"] <= 3 * EPISODES  # … and ends at once when it does
+    if case == "nan_at_once":
+        assert metrics["env_steps"] == EPISODES
+    assert metrics["updates"] > 0 and metrics["skipped_updates"] == 0
+    assert json.loads((run / "metrics.json").read_text())["diverged_episodes"] == EPISODES
+
+    acc = EventAccumulator(str(run / "tb"))
+    acc.Reload()
+    counts = [e.value for e in acc.Scalars("train/diverged_episodes")]
+    assert counts == [float(i) for i in range(1, EPISODES + 1)]
+
+    ckpt = torch.load(run / "checkpoint.pt", weights_only=False)
+    for part in ("loss", "opt_actor", "opt_critic", "explore", "buffer", "carrier"):
+        tensors = list(_floats(ckpt[part] if part != "carrier" else ckpt[part].to_dict()))
+        assert tensors, part
+        for where, t in tensors:
+            assert torch.isfinite(t).all(), f"{part}{where}"
+    storage = ckpt["buffer"]["_storage"]["_storage"]
+    held = ckpt["buffer"]["_storage"]["_len"]
+    assert held == metrics["env_steps"]  # every transition stored, made finite, none dropped
+    bound = cfg.env.divergence_bound
+    assert storage["next.observation"][:held].abs().max() <= 2 * bound  # e = x - x̂, |x| <= bound
+
+    policy = torch.jit.load(str(run / "policy.pt"))
+    assert torch.isfinite(policy(torch.randn(64, 2) * 100)).all()
