@@ -34,6 +34,9 @@ paths:
   output_dir: ${hydra:runtime.output_dir}
 
 hydra:
+  callbacks:
+    sweep_failures:   # a multirun with a failed job (see its failure.json) exits 1 at the end
+      _target_: rlsmc.cli.SweepFailures
   run:
     dir: outputs/runs/${now:%Y-%m-%d}/${now:%H-%M-%S}_${hydra.job.override_dirname}
   sweep:

@@ -1,29 +1,88 @@
-"""The scripts' shared wrapper: bad input becomes one line on stderr and exit code 2."""
+"""The scripts' shared wrapper.
+
+Single run: bad input becomes one line on stderr and exit code 2, and the run dir is removed
+when it holds only Hydra's own files. Other errors keep Hydra's report (traceback, exit 1).
+
+Multirun: a job that raises writes failure.json (error type, one-line message, traceback) into
+its own output dir, logs one line and returns NaN, so the other jobs go on; at the end of the
+sweep `SweepFailures` prints one line per failed job and exits 1.
+"""
 
 from __future__ import annotations
 
+import logging
+import math
 import shutil
 import sys
+import time
+import traceback
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
 
 from rlsmc.errors import ConfigError
 
 HYDRA_ONLY = {".hydra"}
+FAILURE = "failure.json"
+log = logging.getLogger("rlsmc")
 
 
-def run(fn: Callable[[DictConfig], Any], cfg: DictConfig) -> Any:
+def run(
+    fn: Callable[[DictConfig], Any],
+    cfg: DictConfig,
+    objective: Callable[[Any], float] = lambda result: result,
+) -> Any:
+    """objective(fn(cfg)), with bad input and failed sweep jobs handled as described above."""
+    out = _multirun_output_dir()
+    if out is not None:
+        (out / FAILURE).unlink(missing_ok=True)  # a stale record from an earlier sweep
     try:
-        return fn(cfg)
-    except ConfigError as err:
-        if cfg.get("debug", False):
+        result = fn(cfg)
+    except Exception as err:
+        if out is not None:
+            _record_failure(out, err, debug=cfg.get("debug") is True)
+            return math.nan
+        if not isinstance(err, ConfigError) or cfg.get("debug") is True:
             raise
         _remove_unused_run_dir()
         print(f"rlsmc: error: {err}", file=sys.stderr)
         sys.exit(2)
+    return objective(result)
+
+
+def _multirun_output_dir() -> Path | None:
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    if not HydraConfig.initialized() or HydraConfig.get().mode != RunMode.MULTIRUN:
+        return None
+    return Path(HydraConfig.get().runtime.output_dir)
+
+
+def _record_failure(out: Path, err: Exception, debug: bool) -> None:
+    from hydra.core.hydra_config import HydraConfig
+
+    from rlsmc.io import write_json
+
+    message = " ".join(str(err).split()) or type(err).__name__
+    job = HydraConfig.get().job
+    write_json(
+        out / FAILURE,
+        {
+            "error": type(err).__name__,
+            "message": message,
+            "config_error": isinstance(err, ConfigError),
+            "overrides": list(HydraConfig.get().overrides.task),
+            "job_num": job.num,
+            "traceback": "".join(traceback.format_exception(err)),
+        },
+    )
+    log.error("job %s failed: %s (recorded in %s)", job.num, message, out / FAILURE)
+    if debug:
+        traceback.print_exception(err)
 
 
 def _remove_unused_run_dir() -> None:
@@ -36,3 +95,25 @@ def _remove_unused_run_dir() -> None:
     out = Path(HydraConfig.get().runtime.output_dir)
     if out.is_dir() and all(p.name in HYDRA_ONLY or p.suffix == ".log" for p in out.iterdir()):
         shutil.rmtree(out, ignore_errors=True)
+
+
+class SweepFailures(Callback):
+    """Hydra callback (conf/train.yaml: hydra.callbacks): a sweep with a failed job exits 1."""
+
+    def __init__(self) -> None:
+        self.started, self.sweep = 0.0, Path()
+
+    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        self.started, self.sweep = time.time(), Path(config.hydra.sweep.dir)
+
+    def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        import json
+
+        failed = sorted(
+            p for p in self.sweep.glob(f"**/{FAILURE}") if p.stat().st_mtime >= self.started - 1
+        )
+        for path in failed:
+            message = json.loads(path.read_text()).get("message", "")
+            print(f"rlsmc: error: sweep job {path.parent} failed: {message}", file=sys.stderr)
+        if failed:
+            sys.exit(1)

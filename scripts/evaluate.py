@@ -9,7 +9,7 @@ from rlsmc.evaluate_run import evaluate
 
 @hydra.main(config_path="../conf", config_name="evaluate", version_base="1.3")
 def main(cfg: DictConfig) -> float:
-    return run(evaluate, cfg)["rms_e"][0]
+    return run(evaluate, cfg, objective=lambda m: m["rms_e"][0])
 
 
 if __name__ == "__main__":

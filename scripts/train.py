@@ -9,7 +9,7 @@ from rlsmc.train import train
 
 @hydra.main(config_path="../conf", config_name="train", version_base="1.3")
 def main(cfg: DictConfig) -> float:
-    return run(train, cfg)["final"]["train_start"]["rms_e"][0]
+    return run(train, cfg, objective=lambda m: m["final"]["train_start"]["rms_e"][0])
 
 
 if __name__ == "__main__":
