@@ -167,7 +167,7 @@ def test_train_config_error_is_one_line_and_leaves_nothing(tmp_path):
     proc = _script("train.py", "+exp=smoke", "actor.squash=relu", f"hydra.run.dir={tmp_path / 'r'}")
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
-    assert lines == ["rlsmc: error: actor.squash='relu': must be 'tanh' or 'sigmoid'"]
+    assert lines == ["rlsmc: error: actor.squash='relu': must be one of tanh, sigmoid"]
     assert not (tmp_path / "r").exists()
 
 
