@@ -140,7 +140,8 @@ def test_a_typo_inside_a_yaml_file_is_named(tmp_path):
 @pytest.mark.parametrize("name", ["train", "evaluate"])
 @pytest.mark.parametrize(
     "overrides",
-    [[], ["+exp=smoke"], ["+exp=paper"], ["plant=chain3"]]
+    [[], ["plant=chain3"]]
+    + [[f"+exp={p.stem}"] for p in sorted((CONF / "exp").glob("*.yaml"))]
     + [[f"reference={p.stem}"] for p in sorted((CONF / "reference").glob("*.yaml"))],
     ids=str,
 )
