@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup train test test-slow lint format bench
+.PHONY: setup train test test-slow lint format bench results
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -32,3 +32,11 @@ format: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python scripts/bench_env.py
+
+# The committed 5-seed results of the paper's experiment and of paper_improved (docs/results/).
+SEEDS ?= 0,1,2,3,4
+results: $(STAMP)
+	$(BIN)/python scripts/train.py -m +exp=paper seed=$(SEEDS) trainer.progress=false \
+		hydra.sweep.dir=docs/results/paper 'hydra.sweep.subdir=seed_$${seed}'
+	$(BIN)/python scripts/train.py -m +exp=paper_improved seed=$(SEEDS) trainer.progress=false \
+		hydra.sweep.dir=docs/results/paper_improved 'hydra.sweep.subdir=seed_$${seed}'
