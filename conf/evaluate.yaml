@@ -3,6 +3,8 @@ defaults:
   - train
   - _self_
 
-controller: nominal    # nominal (u1 = 0) | oracle (SMC on the true plant) | policy (a trained run)
+# nominal (u1 = 0) | oracle (SMC on the true plant) | boundary_layer | super_twisting (baselines on
+# the nominal model, gains under smc.<name>) | policy (the nominal law + a trained run's u1)
+controller: nominal
 policy:
   run_dir: null        # with controller=policy: a run dir holding policy.pt and policy.json

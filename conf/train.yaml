@@ -25,6 +25,8 @@ eval:
   x0: ${env.x0}
   xhat0: null          # null: x0
   horizon: ${env.horizon}
+  settle_delta: 0.05   # settling time: first t after which |e1| (and |x1 − y|) stays <= this
+  reach_band: 0.05     # reaching time: first t with |σ| <= this, σ = Σ a_i e_i
   # Named starts of the final evaluation written by training (metrics.json: final.<name>).
   starts:
     train_start: ${env.x0}

@@ -9,7 +9,7 @@ from omegaconf import DictConfig
 from rlsmc.coupled import CoupledPlants, make_coupled
 from rlsmc.plants import NormalFormPlant, make_plants
 from rlsmc.reference import Reference, make_reference
-from rlsmc.smc import NominalSMC, make_oracle, make_smc
+from rlsmc.smc import NominalSMC, make_law, make_smc
 
 
 @dataclasses.dataclass
@@ -27,6 +27,6 @@ def make_physics(cfg: DictConfig) -> Physics:
 
 
 def make_loop(cfg: DictConfig, physics: Physics, law: str = "nominal") -> CoupledPlants:
-    """The coupled plants with the nominal law (or the oracle) on the original plant."""
-    oracle = make_oracle(cfg.smc, physics.true) if law == "oracle" else None
-    return make_coupled(cfg.env, physics.true, physics.model, physics.smc, oracle)
+    """The coupled plants with the law `law` (rlsmc.smc.LAWS) on the original plant."""
+    control_law = make_law(law, cfg.smc, physics.true, physics.model, physics.smc)
+    return make_coupled(cfg.env, physics.true, physics.model, physics.smc, law=control_law)

@@ -3,21 +3,23 @@
 Both plants are simulated as one stacked state X of shape [B, 2, n]: row 0 is the original
 plant x, row 1 the simplified model x̂. Simulation contract (docs/physics.md):
 - one sample lasts ts; it is integrated in `substeps` fixed steps of the chosen integrator;
-- the model-based laws (û on both rows, or the oracle on row 0) are recomputed at the start of
-  every substep and held over it;
-- the learned term u1 is held over the whole sample.
+- the model-based laws (û on both rows, and the law on row 0: rlsmc/smc/laws.py) are
+  recomputed at the start of every substep and held over it;
+- the learned term u1 is held over the whole sample;
+- a law with its own state z (super-twisting's integrator) advances it by h·ż per substep;
+  z is part of the simulation state: `advance` takes and returns it.
 """
 
 from __future__ import annotations
 
 import dataclasses
-from typing import Literal
 
 import torch
 from torch import Tensor
 
 from rlsmc.integrate import INTEGRATORS
 from rlsmc.plants.base import NormalFormPlant, stack
+from rlsmc.smc.laws import ControlLaw, resolve_law
 from rlsmc.smc.nominal import NominalSMC
 from rlsmc.smc.oracle import OracleSMC
 from rlsmc.smc.surface import sigma
@@ -33,6 +35,7 @@ class Controls:
     u1: Tensor  # the correction actually applied (u − û(t, x))
     u: Tensor  # the original plant's input
     u_hat_model: Tensor  # û(t, x̂): the simplified plant's input
+    z_rate: Tensor | None = None  # ż of the law's own state, held over the substep
 
 
 class CoupledPlants:
@@ -44,46 +47,59 @@ class CoupledPlants:
         ts: float,
         substeps: int,
         integrator: str = "rk4",
-        law: Literal["nominal", "oracle"] = "nominal",
+        law: str | ControlLaw = "nominal",
         oracle: OracleSMC | None = None,
         dtype: torch.dtype = torch.float64,
     ) -> None:
-        if law == "oracle" and oracle is None:
-            raise ValueError("law=oracle needs an OracleSMC")
-        self.true, self.model, self.smc, self.oracle = true, model, smc, oracle
-        self.ts, self.substeps, self.integrator, self.law = ts, substeps, integrator, law
+        self.control_law = resolve_law(law, model, oracle)
+        self.law = self.control_law.name
+        self.oracle = oracle if oracle is not None else getattr(self.control_law, "oracle", None)
+        self.true, self.model, self.smc = true, model, smc
+        self.ts, self.substeps, self.integrator = ts, substeps, integrator
         self.h = ts / substeps
         self.order = smc.order
         self.dtype = dtype
         self._step = INTEGRATORS[integrator]
         self._plants = stack(true, model, dtype=dtype)
 
-    def controls(self, t: Tensor, X: Tensor, u1: Tensor) -> Controls:
-        """Controls at time t (shape [B]) for the stacked state X, given the held u1."""
+    def initial_law_state(self, batch: int) -> Tensor | None:
+        """z at t = 0 for `batch` copies: None for a memoryless law."""
+        return self.control_law.initial_state(batch, self.dtype)
+
+    def controls(self, t: Tensor, X: Tensor, u1: Tensor, z: Tensor | None = None) -> Controls:
+        """Controls at time t (shape [B]) for the stacked state X, given the held u1 (and the
+        law's state z)."""
         tt = t.unsqueeze(-1)
         u_both = self.smc.control(tt, X)
         u_hat, u_hat_model = u_both[..., ORIGINAL], u_both[..., SIMPLIFIED]
-        if self.law == "oracle":
-            x, xh = X[..., ORIGINAL, :], X[..., SIMPLIFIED, :]
-            xh_n_dot = self.model.f(t, xh) + self.model.g(t, xh) * u_hat_model
-            u = self.oracle.control(t, x, x - xh, xh_n_dot)
-            u1 = u - u_hat
-        else:
-            u = u_hat + u1
-        return Controls(u_hat=u_hat, u1=u1, u=u, u_hat_model=u_hat_model)
+        u, u1, z_rate = self.control_law(
+            t, X[..., ORIGINAL, :], X[..., SIMPLIFIED, :], u_hat, u_hat_model, u1, z
+        )
+        return Controls(u_hat=u_hat, u1=u1, u=u, u_hat_model=u_hat_model, z_rate=z_rate)
 
-    def step(self, t: Tensor, X: Tensor, u1: Tensor) -> tuple[Tensor, Tensor]:
-        """Advance one sample: (t, X) -> (t + ts, X'), u1 of shape [B] held throughout."""
+    def advance(
+        self, t: Tensor, X: Tensor, u1: Tensor, z: Tensor | None = None
+    ) -> tuple[Tensor, Tensor, Tensor | None]:
+        """One sample: (t, X, z) -> (t + ts, X', z'), u1 of shape [B] held throughout."""
         for j in range(self.substeps):
             tj = t + j * self.h
-            c = self.controls(tj, X, u1)
+            c = self.controls(tj, X, u1, z)
             U = torch.stack([c.u, c.u_hat_model], dim=-1)
 
             def rhs(tau: Tensor, Z: Tensor, U: Tensor = U) -> Tensor:
                 return self._plants.dynamics(tau.unsqueeze(-1), Z, U)
 
             X = self._step(rhs, tj, X, self.h)
-        return t + self.ts, X
+            if c.z_rate is not None:
+                z = z + self.h * c.z_rate  # exact: ż is held over the substep
+        return t + self.ts, X, z
+
+    def step(self, t: Tensor, X: Tensor, u1: Tensor) -> tuple[Tensor, Tensor]:
+        """Advance one sample of a memoryless law: (t, X) -> (t + ts, X')."""
+        if self.control_law.state_dim:
+            raise ValueError(f"law={self.law} carries a state z: use advance(t, X, u1, z)")
+        t, X, _ = self.advance(t, X, u1)
+        return t, X
 
     def error(self, X: Tensor) -> Tensor:
         return X[..., ORIGINAL, :] - X[..., SIMPLIFIED, :]
@@ -106,8 +122,10 @@ def make_coupled(
     model: NormalFormPlant,
     smc: NominalSMC,
     oracle: OracleSMC | None = None,
+    law: ControlLaw | None = None,
 ) -> CoupledPlants:
-    """The coupled plants under the simulation settings of the `env` node."""
+    """The coupled plants under the simulation settings of the `env` node; the law on the
+    original plant is `law`, else the oracle if given, else the nominal law."""
     from rlsmc.errors import ConfigError
 
     if not float(cfg.ts) > 0:
@@ -125,7 +143,7 @@ def make_coupled(
         ts=float(cfg.ts),
         substeps=int(cfg.substeps),
         integrator=cfg.integrator,
-        law="oracle" if oracle is not None else "nominal",
+        law=law if law is not None else "oracle" if oracle is not None else "nominal",
         oracle=oracle,
         dtype=DTYPES[cfg.dtype],
     )

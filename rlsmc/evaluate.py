@@ -1,13 +1,15 @@
 """Deterministic rollouts of any controller on the coupled plants, with trajectory and metrics.
 
-A controller is the law on the original plant (`nominal`: û(t, x) + u1, or `oracle`) together
-with a policy giving u1 from the observation once per sample (zero for the model-based ones).
+A controller is the law on the original plant (rlsmc/smc/laws.py: `nominal` û(t, x) + u1, or a
+model-based baseline) together with a policy giving u1 from the observation once per sample
+(zero for the model-based ones). A law's own state (super-twisting's v) is carried through.
 """
 
 from __future__ import annotations
 
 import csv
-from collections.abc import Callable, Sequence
+import dataclasses
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -16,14 +18,32 @@ from torch import Tensor
 
 from rlsmc.coupled import ORIGINAL, SIMPLIFIED, CoupledPlants
 from rlsmc.env import observe, step_reward
+from rlsmc.errors import ConfigError
 from rlsmc.io import atomic_open, write_json
-from rlsmc.metrics import control_metrics
+from rlsmc.metrics import full_metrics
 
 Policy = Callable[[Tensor], Tensor]  # observation [B, obs_dim] -> u1 [B]
 
 
 def zero_policy(obs: Tensor) -> Tensor:
     return obs.new_zeros(obs.shape[0])
+
+
+@dataclasses.dataclass(frozen=True)
+class Tolerances:
+    """The thresholds of the settling and reaching times (docs/metrics.md)."""
+
+    settle_delta: float  # δ: settling time = first t after which |e1| (|x1 − y|) stays <= δ
+    reach_band: float  # reaching time of σ = first t with |σ| <= reach_band
+
+
+def make_tolerances(cfg) -> Tolerances:
+    """From the `eval` node."""
+    for key in ("settle_delta", "reach_band"):
+        value = cfg[key]
+        if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
+            raise ConfigError(f"eval.{key}={value!r}: must be a number > 0")
+    return Tolerances(float(cfg.settle_delta), float(cfg.reach_band))
 
 
 @torch.no_grad()
@@ -49,9 +69,10 @@ def rollout(
         k: [] for k in ("t", "x", "x_hat", "ref", "e", "sigma", "sigma_hat", "u_hat", "u1", "u")
     }
     rewards = []
+    z = plants.initial_law_state(X.shape[0])
     for k in range(horizon + 1):
         u1 = policy(observe(plants, features, t, X)).reshape(-1).to(plants.dtype)
-        c = plants.controls(t, X, u1)
+        c = plants.controls(t, X, u1, z)
         for name, value in (
             ("t", t),
             ("x", X[..., ORIGINAL, :]),
@@ -66,23 +87,26 @@ def rollout(
         ):
             rows[name].append(value)
         if k < horizon:
-            t, X = plants.step(t, X, u1)
+            t, X, z = plants.advance(t, X, u1, z)
             rewards.append(step_reward(plants.error(X), c.u1, qt, q_u))
     out = {k: torch.stack(v, dim=1) for k, v in rows.items()}
     out["reward"] = torch.stack(rewards, dim=1) if rewards else X.new_zeros(X.shape[0], 0)
     return out
 
 
-def trajectory_metrics(traj: dict[str, Tensor], ts: float, index: int = 0) -> dict:
-    """control_metrics of copy `index` of a rollout."""
+def trajectory_metrics(traj: dict[str, Tensor], ts: float, tol: Tolerances, index: int = 0) -> dict:
+    """full_metrics of copy `index` of a rollout."""
     get = {k: v[index].numpy() for k, v in traj.items()}
-    return control_metrics(
+    return full_metrics(
         t=get["t"],
         e=get["e"],
         track=get["x"][:, 0] - get["ref"],
         u=get["u"],
         reward=get["reward"],
         ts=ts,
+        sigma=get["sigma"],
+        settle_delta=tol.settle_delta,
+        reach_band=tol.reach_band,
     )
 
 
@@ -119,23 +143,51 @@ def evaluate_start(
     x0: Sequence[float],
     xhat0: Sequence[float] | None,
     horizon: int,
+    tol: Tolerances,
 ) -> tuple[dict[str, Tensor], dict]:
     """One deterministic rollout from (x0, x̂0) and its metrics, with what simulated it."""
-    x0_t = torch.tensor([list(map(float, x0))], dtype=plants.dtype)
-    xhat0_t = x0_t if xhat0 is None else torch.tensor([list(map(float, xhat0))], dtype=plants.dtype)
+    traj = rollout_starts(plants, policy, {"x0": x0}, xhat0, horizon, env_cfg)["x0"]
+    return traj, start_metrics(plants, traj, tol)
+
+
+def rollout_starts(
+    plants: CoupledPlants,
+    policy: Policy,
+    starts: Mapping[str, Sequence[float]],
+    xhat0: Sequence[float] | None,
+    horizon: int,
+    env_cfg,
+) -> dict[str, dict[str, Tensor]]:
+    """One batched rollout over all named starts (x̂0 = x0 unless given); per-start
+    single-copy trajectories."""
+    x0 = torch.tensor([list(map(float, v)) for v in starts.values()], dtype=plants.dtype)
+    xh = x0 if xhat0 is None else torch.tensor([list(map(float, xhat0))] * len(x0))
     traj = rollout(
-        plants, policy, x0_t, xhat0_t, horizon, env_cfg.features, env_cfg.q, float(env_cfg.q_u)
+        plants,
+        policy,
+        x0,
+        xh.to(plants.dtype),
+        horizon,
+        env_cfg.features,
+        env_cfg.q,
+        float(env_cfg.q_u),
     )
-    metrics = trajectory_metrics(traj, plants.ts)
+    return {name: {k: v[i : i + 1] for k, v in traj.items()} for i, name in enumerate(starts)}
+
+
+def start_metrics(plants: CoupledPlants, traj: dict[str, Tensor], tol: Tolerances) -> dict:
+    """trajectory_metrics of a single-copy rollout, with what simulated it."""
+    metrics = trajectory_metrics(traj, plants.ts, tol)
     metrics.update(
         ts=plants.ts,
         substeps=plants.substeps,
         integrator=plants.integrator,
-        x0=x0_t[0].tolist(),
-        xhat0=xhat0_t[0].tolist(),
-        horizon=horizon,
+        x0=traj["x"][0, 0].tolist(),
+        xhat0=traj["x_hat"][0, 0].tolist(),
+        horizon=traj["reward"].shape[1],
+        law=plants.law,
     )
-    return traj, metrics
+    return metrics
 
 
 def write_evaluation(folder: str | Path, traj: dict[str, Tensor], metrics: dict) -> None:

@@ -20,7 +20,7 @@ from omegaconf import DictConfig, ListConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 from torch import Tensor
 
-from rlsmc.agent.builders import ACTORS, LOSS_FUNCTIONS, SQUASHES
+from rlsmc.agent.builders import ACTORS, LOSS_FUNCTIONS, LOSSES, SQUASHES
 from rlsmc.coupled import DTYPES
 from rlsmc.env import BOUND_ON, FEATURES
 from rlsmc.errors import ConfigError
@@ -141,6 +141,26 @@ def _reference(value: dict, path: str) -> Node:
     return {"name": STR, **dataclass_node(_named(REFERENCES, value, path))}
 
 
+def _actor(value: dict, path: str) -> Node:
+    node = {"name": one_of(ACTORS), "hidden": INTS, "linear": INT}
+    if value.get("name") == "mlp":  # no head: no squash, no mu_scale
+        return node
+    return {**node, "squash": one_of(SQUASHES), "mu_scale": NUM}
+
+
+def _loss(value: dict, path: str) -> Node:
+    node = {
+        "name": one_of(LOSSES),
+        "gamma": NUM,
+        "loss_function": one_of(LOSS_FUNCTIONS),
+        "bootstrap_on_truncation": BOOL,
+    }
+    if value.get("name") != "td3":
+        return node
+    td3 = {"num_qvalue_nets": INT, "policy_delay": INT, "policy_noise": NUM, "noise_clip": NUM}
+    return {**node, **td3}
+
+
 # -- the training config (conf/train.yaml and its groups) ---------------------------------------
 TRAIN: Node = {
     "seed": Type("an integer >= 0", lambda v: _is_int(v) and v >= 0),
@@ -153,11 +173,19 @@ TRAIN: Node = {
         "xhat0": optional(NUMS),
         "horizon": INT,
         "starts": mapping_of(NUMS),
+        "settle_delta": NUM,
+        "reach_band": NUM,
     },
     "paths": {"output_dir": STR},
     "plant": _plant,
     "reference": _reference,
-    "smc": {"surface": NUMS, "mu": NUM, "oracle_eta": NUM},
+    "smc": {
+        "surface": NUMS,
+        "mu": NUM,
+        "oracle_eta": NUM,
+        "boundary_layer": {"gain": NUM, "phi": NUM},
+        "super_twisting": {"k1": NUM, "k2": NUM},
+    },
     "env": {
         "ts": NUM,
         "substeps": INT,
@@ -176,13 +204,7 @@ TRAIN: Node = {
         "features": list_of(one_of(FEATURES)),
         "divergence_bound": NUM,
     },
-    "actor": {
-        "name": one_of(ACTORS),
-        "hidden": INTS,
-        "linear": INT,
-        "squash": one_of(SQUASHES),
-        "mu_scale": NUM,
-    },
+    "actor": _actor,
     "critic": {"obs_hidden": INTS, "action_hidden": INTS, "joint_hidden": INTS},
     "exploration": {
         "sigma": NUM,
@@ -192,11 +214,7 @@ TRAIN: Node = {
         "eps_end": NUM,
         "annealing_steps": INT,
     },
-    "loss": {
-        "gamma": NUM,
-        "loss_function": one_of(LOSS_FUNCTIONS),
-        "bootstrap_on_truncation": BOOL,
-    },
+    "loss": _loss,
     "buffer": {"capacity": INT, "batch_size": INT},
     "optim": {
         "actor_lr": NUM,

@@ -28,12 +28,20 @@ from rlsmc.agent.builders import (
     make_loss,
     make_optimizers,
     make_target_updater,
+    update_schedule,
 )
+from rlsmc.agent.update import Updater
 from rlsmc.build import make_loop, make_physics
 from rlsmc.checkpoint import load_checkpoint, save_checkpoint
 from rlsmc.env import make_env, observation_layout
 from rlsmc.errors import ConfigError
-from rlsmc.evaluate import rollout, trajectory_metrics, write_evaluation, zero_policy
+from rlsmc.evaluate import (
+    make_tolerances,
+    rollout,
+    trajectory_metrics,
+    write_evaluation,
+    zero_policy,
+)
 from rlsmc.io import write_json
 from rlsmc.logger import Logger
 from rlsmc.machine import machine_info
@@ -77,6 +85,7 @@ def train(cfg: DictConfig) -> dict:
         _check_resumable(resume["config"], cfg)
     _check_trainer(cfg.trainer, cfg.buffer)
     keep_best = cfg.trainer.keep == "best"
+    make_tolerances(cfg.eval)  # a bad tolerance fails before training, not at its end
     torch.set_num_threads(int(cfg.threads))
     _seed_everything(int(cfg.seed))
     device = _device(cfg.device)
@@ -130,34 +139,17 @@ def train(cfg: DictConfig) -> dict:
         return results
 
     nominal_trajs = _rollout_starts(loop, zero_policy, eval_starts, cfg)
-    grad_clip = cfg.optim.grad_clip
-    params = {
-        "actor": list(loss.actor_network_params.values(True, True)),
-        "critic": list(loss.value_network_params.values(True, True)),
-    }
+    updater = Updater(
+        loss, opt_actor, opt_critic, target_updater, *update_schedule(cfg.loss), cfg.optim.grad_clip
+    )
 
     def update() -> dict[str, float]:
-        batch = buffer.sample().to(device)
-        out_td = loss(batch)
-        # Only the two losses: DDPGLoss' output also carries pred_value and target_value.
-        total = out_td["loss_actor"] + out_td["loss_value"]
-        opt_actor.zero_grad(set_to_none=True)
-        opt_critic.zero_grad(set_to_none=True)
-        if not torch.isfinite(total):
+        result = updater(buffer.sample().to(device), counters.updates)
+        if result is None:
             counters.skipped_updates += 1
             return {}
-        total.backward()
-        if grad_clip is not None:
-            for group in params.values():
-                torch.nn.utils.clip_grad_norm_(group, float(grad_clip))
-        opt_actor.step()
-        opt_critic.step()
-        target_updater.step()
         counters.updates += 1
-        return {
-            "loss_actor": out_td["loss_actor"].item(),
-            "loss_value": out_td["loss_value"].item(),
-        }
+        return result
 
     def checkpoint(carrier: TensorDictBase) -> None:
         state = {
@@ -216,10 +208,10 @@ def train(cfg: DictConfig) -> dict:
                 "train/diverged_episodes": counters.diverged_episodes,
                 "train/skipped_updates": counters.skipped_updates,
             }
-            kept = [d for d in losses if d]
-            if kept:
-                scalars["train/loss_actor"] = float(np.mean([d["loss_actor"] for d in kept]))
-                scalars["train/loss_value"] = float(np.mean([d["loss_value"] for d in kept]))
+            for key in ("loss_actor", "loss_value"):
+                kept = [d[key] for d in losses if key in d]  # TD3: the actor's every d-th update
+                if kept:
+                    scalars[f"train/{key}"] = float(np.mean(kept))
             losses.clear()
             elapsed = time.perf_counter() - t_wall0
             scalars.update(_time_scalars(times, counters, elapsed))
@@ -336,9 +328,10 @@ def _rollout_starts(loop, policy, starts: dict[str, list[float]], cfg) -> dict[s
 
 def _evaluate(cfg, loop, policy, starts, nominal, counters, logger, out: Path | None = None):
     trajs = _rollout_starts(loop, policy, starts, cfg)
+    tol = make_tolerances(cfg.eval)
     results = {}
     for name, traj in trajs.items():
-        m = trajectory_metrics(traj, loop.ts)
+        m = trajectory_metrics(traj, loop.ts, tol)
         m.update(
             ts=loop.ts,
             substeps=loop.substeps,

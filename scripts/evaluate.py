@@ -1,4 +1,4 @@
-"""Evaluate a controller: python scripts/evaluate.py +exp=paper controller=nominal|oracle|policy"""
+"""Evaluate a controller: python scripts/evaluate.py +exp=paper controller=<name>"""
 
 import hydra
 from omegaconf import DictConfig

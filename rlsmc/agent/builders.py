@@ -1,7 +1,9 @@
-"""One builder per concern of the DDPG agent; each takes its own config node, no side effects."""
+"""One builder per concern of the DDPG / TD3 agent; each takes its own config node, no side
+effects."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import torch
@@ -11,7 +13,7 @@ from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from torchrl.data.replay_buffers import RandomSampler
 from torchrl.envs import EnvBase
 from torchrl.modules import OrnsteinUhlenbeckProcessModule, ValueOperator
-from torchrl.objectives import DDPGLoss, SoftUpdate, ValueEstimators
+from torchrl.objectives import DDPGLoss, SoftUpdate, TD3Loss, ValueEstimators
 
 from rlsmc.agent.networks import MLPActor, SMCActor, TwoBranchCritic
 from rlsmc.env import observation_layout
@@ -20,6 +22,7 @@ from rlsmc.errors import ConfigError
 ACTORS = ("smc_head", "mlp")
 SQUASHES = ("tanh", "sigmoid")
 LOSS_FUNCTIONS = ("l2", "l1", "smooth_l1")  # torchrl's distance_loss
+LOSSES = ("ddpg", "td3")
 
 
 def _obs_dim(env: EnvBase) -> int:
@@ -96,17 +99,42 @@ def make_exploration(cfg, actor: TensorDictModule, env: EnvBase) -> TensorDictSe
     return TensorDictSequential(actor, ou)
 
 
-def make_loss(cfg, actor: TensorDictModule, critic: ValueOperator) -> DDPGLoss:
-    """DDPGLoss with target actor and critic and a TD(0) estimator with discount gamma."""
+def make_loss(cfg, actor: TensorDictModule, critic: ValueOperator) -> DDPGLoss | TD3Loss:
+    """DDPGLoss, or TD3Loss with `num_qvalue_nets` independently initialised copies of the
+    critic, both with target actor and critics and a TD(0) estimator with discount gamma."""
+    if cfg.name not in LOSSES:
+        raise ConfigError(f"loss.name={cfg.name!r}: must be one of {', '.join(LOSSES)}")
     if not 0 < float(cfg.gamma) <= 1:
         raise ConfigError(f"loss.gamma={cfg.gamma}: must be in (0, 1]")
     if cfg.loss_function not in LOSS_FUNCTIONS:
         raise ConfigError(
             f"loss.loss_function={cfg.loss_function!r}: must be one of {', '.join(LOSS_FUNCTIONS)}"
         )
-    loss = DDPGLoss(
-        actor, critic, loss_function=cfg.loss_function, delay_actor=True, delay_value=True
-    )
+    if cfg.name == "td3":
+        update_schedule(cfg)  # validates policy_delay
+        for key in ("policy_noise", "noise_clip"):
+            if not float(cfg[key]) >= 0:
+                raise ConfigError(f"loss.{key}={cfg[key]}: must be >= 0")
+        if not isinstance(cfg.num_qvalue_nets, int) or cfg.num_qvalue_nets < 2:
+            raise ConfigError(
+                f"loss.num_qvalue_nets={cfg.num_qvalue_nets}: must be an integer >= 2"
+            )
+        # u1 is unbounded (the env's action spec), so the smoothed target action is not clipped.
+        loss = TD3Loss(
+            actor,
+            critic,
+            bounds=(-math.inf, math.inf),
+            num_qvalue_nets=cfg.num_qvalue_nets,
+            policy_noise=float(cfg.policy_noise),
+            noise_clip=float(cfg.noise_clip),
+            loss_function=cfg.loss_function,
+            delay_actor=True,
+            delay_qvalue=True,
+        )
+    else:
+        loss = DDPGLoss(
+            actor, critic, loss_function=cfg.loss_function, delay_actor=True, delay_value=True
+        )
     loss.make_value_estimator(ValueEstimators.TD0, gamma=float(cfg.gamma))
     if not cfg.bootstrap_on_truncation:
         # A horizon truncation then stops bootstrapping like a termination does.
@@ -127,7 +155,22 @@ def make_buffer(cfg, generator: torch.Generator | None = None) -> TensorDictRepl
     )
 
 
-def make_optimizers(cfg, loss: DDPGLoss) -> tuple[torch.optim.Adam, torch.optim.Adam]:
+def update_schedule(cfg) -> tuple[str, int]:
+    """(the critic's loss key in the loss output, critic updates per actor update)."""
+    if cfg.name != "td3":
+        return "loss_value", 1
+    if not isinstance(cfg.policy_delay, int) or cfg.policy_delay < 1:
+        raise ConfigError(f"loss.policy_delay={cfg.policy_delay}: must be an integer >= 1")
+    return "loss_qvalue", cfg.policy_delay
+
+
+def critic_params(loss: DDPGLoss | TD3Loss) -> list[torch.Tensor]:
+    """The trained critic parameters (TD3: every copy of the twin critics)."""
+    params = loss.qvalue_network_params if isinstance(loss, TD3Loss) else loss.value_network_params
+    return list(params.values(True, True))
+
+
+def make_optimizers(cfg, loss: DDPGLoss | TD3Loss) -> tuple[torch.optim.Adam, torch.optim.Adam]:
     """Adam for the actor (alpha_a) and the critic (alpha_c)."""
     for key in ("actor_lr", "critic_lr"):
         if not float(cfg[key]) > 0:
@@ -140,13 +183,11 @@ def make_optimizers(cfg, loss: DDPGLoss) -> tuple[torch.optim.Adam, torch.optim.
     actor = torch.optim.Adam(
         list(loss.actor_network_params.values(True, True)), lr=float(cfg.actor_lr), **kw
     )
-    critic = torch.optim.Adam(
-        list(loss.value_network_params.values(True, True)), lr=float(cfg.critic_lr), **kw
-    )
+    critic = torch.optim.Adam(critic_params(loss), lr=float(cfg.critic_lr), **kw)
     return actor, critic
 
 
-def make_target_updater(cfg, loss: DDPGLoss) -> SoftUpdate:
+def make_target_updater(cfg, loss: DDPGLoss | TD3Loss) -> SoftUpdate:
     if not 0 < float(cfg.tau) <= 1:
         raise ConfigError(f"optim.tau={cfg.tau}: must be in (0, 1]")
     return SoftUpdate(loss, tau=float(cfg.tau))

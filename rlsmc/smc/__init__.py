@@ -1,10 +1,19 @@
-"""Nominal SMC synthesis on the simplified model, and the oracle on the true plant."""
+"""Nominal SMC synthesis on the simplified model, the oracle on the true plant, and the laws
+on the original plant (rlsmc/smc/laws.py) built from the `smc` node."""
 
 from __future__ import annotations
 
 import torch
 
 from rlsmc.errors import ConfigError
+from rlsmc.smc.laws import (
+    LAWS,
+    BoundaryLayerLaw,
+    ControlLaw,
+    NominalLaw,
+    OracleLaw,
+    SuperTwistingLaw,
+)
 from rlsmc.smc.nominal import NominalSMC
 from rlsmc.smc.oracle import OracleSMC
 from rlsmc.smc.surface import as_coefficients, sigma, validate_surface
@@ -37,10 +46,34 @@ def make_oracle(cfg, true) -> OracleSMC:
     return OracleSMC(true, as_coefficients([float(a) for a in cfg.surface]), float(cfg.oracle_eta))
 
 
+def _positive(node, key: str, where: str) -> float:
+    value = node[key]
+    if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
+        raise ConfigError(f"{where}.{key}={value!r}: must be a number > 0")
+    return float(value)
+
+
+def make_law(name: str, cfg, true, model, smc: NominalSMC) -> ControlLaw:
+    """The law `name` on the original plant from the `smc` node (gains under smc.<name>)."""
+    if name not in LAWS:
+        raise ConfigError(f"controller={name!r}: must be one of {', '.join(LAWS)}")
+    if name == "nominal":
+        return NominalLaw()
+    if name == "oracle":
+        return OracleLaw(model, make_oracle(cfg, true))
+    node, where = cfg[name], f"smc.{name}"
+    if name == "boundary_layer":
+        return BoundaryLayerLaw(smc, _positive(node, "gain", where), _positive(node, "phi", where))
+    return SuperTwistingLaw(smc, _positive(node, "k1", where), _positive(node, "k2", where))
+
+
 __all__ = [
+    "LAWS",
+    "ControlLaw",
     "NominalSMC",
     "OracleSMC",
     "as_coefficients",
+    "make_law",
     "make_oracle",
     "make_smc",
     "sigma",

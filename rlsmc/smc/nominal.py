@@ -41,11 +41,15 @@ class NominalSMC:
     def sigma(self, t: Tensor, x: Tensor) -> Tensor:
         return sigma(self.a, self.tracking_error(t, x)[0])
 
-    def control(self, t: Tensor, x: Tensor) -> Tensor:
-        """û(t, x) for states x of shape [..., n] (either plant)."""
+    def parts(self, t: Tensor, x: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+        """(drift, σ̂, a_n g) on the model: û_eq = −drift / (a_n g), shared by the baselines."""
         e_hat, y_n = self.tracking_error(t, x)
         a = self.a.to(x.dtype)
         a_n = a[-1]
         drift = (a[:-1] * e_hat[..., 1:]).sum(-1) + a_n * (self.model.f(t, x) - y_n)
-        s = sigma(a, e_hat)
-        return -(drift + self.mu * torch.sign(s)) / (a_n * self.model.g(t, x))
+        return drift, sigma(a, e_hat), a_n * self.model.g(t, x)
+
+    def control(self, t: Tensor, x: Tensor) -> Tensor:
+        """û(t, x) for states x of shape [..., n] (either plant)."""
+        drift, s, gain = self.parts(t, x)
+        return -(drift + self.mu * torch.sign(s)) / gain
