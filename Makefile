@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup train test test-slow lint format bench
+.PHONY: setup train test test-slow lint format bench comparison
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -32,3 +32,6 @@ format: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python scripts/bench_env.py
+
+comparison: $(STAMP)
+	PY=$(BIN)/python scripts/comparison.sh $(ARGS)

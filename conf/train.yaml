@@ -13,6 +13,7 @@ defaults:
   - optim: adam
   - trainer: default
   - logger: tensorboard
+  - figures: default
 
 seed: 0
 device: cpu            # cpu | cuda

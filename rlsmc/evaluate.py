@@ -29,6 +29,16 @@ def zero_policy(obs: Tensor) -> Tensor:
     return obs.new_zeros(obs.shape[0])
 
 
+@dataclasses.dataclass
+class Controller:
+    """The law on the original plant (rlsmc.smc.LAWS) and the policy giving u1 (zero for the
+    model-based laws)."""
+
+    name: str
+    law: str
+    policy: Policy
+
+
 @dataclasses.dataclass(frozen=True)
 class Tolerances:
     """The thresholds of the settling and reaching times (docs/metrics.md)."""

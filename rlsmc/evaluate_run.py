@@ -2,15 +2,13 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import torch
 from omegaconf import DictConfig
 
 from rlsmc.build import make_loop, make_physics
 from rlsmc.errors import ConfigError
 from rlsmc.evaluate import (
-    Policy,
+    Controller,
     evaluate_start,
     make_tolerances,
     rollout_starts,
@@ -25,15 +23,6 @@ from rlsmc.smc import LAWS
 CONTROLLERS = (*LAWS, "policy")
 # conf/evaluate.yaml: the training config plus what to evaluate.
 SCHEMA = {**TRAIN, "controller": one_of(CONTROLLERS), "policy": {"run_dir": optional(STR)}}
-
-
-@dataclasses.dataclass
-class Controller:
-    """The law on the original plant and the policy giving u1 (zero for model-based laws)."""
-
-    name: str
-    law: str
-    policy: Policy
 
 
 def make_controller(cfg: DictConfig) -> Controller:

@@ -62,3 +62,36 @@ def returns_figure(returns: Sequence[Sequence[float]], labels: Sequence[str] | N
     ax.set_yscale("symlog")
     fig.tight_layout()
     return fig
+
+
+def robustness_map_figure(x1: np.ndarray, x2: np.ndarray, values: np.ndarray, title: str):
+    """RMS e1 over a grid of initial conditions (x1, x2); log colours when the range is wide."""
+    from matplotlib.colors import LogNorm
+
+    fig, ax = plt.subplots(figsize=(5.5, 4.5))
+    finite = values[np.isfinite(values)]
+    wide = finite.size and finite.min() > 0 and finite.max() / finite.min() > 100
+    norm = LogNorm(finite.min(), finite.max()) if wide else None
+    mesh = ax.pcolormesh(x1, x2, np.ma.masked_invalid(values), shading="nearest", norm=norm)
+    fig.colorbar(mesh, ax=ax, label="RMS $e_1$")
+    ax.set_xlabel("$x_1(0)$")
+    ax.set_ylabel("$x_2(0)$")
+    ax.set_title(title)
+    fig.tight_layout()
+    return fig
+
+
+def mismatch_figure(scales: Sequence[float], values: dict[str, Sequence[float]], title: str):
+    """RMS e1 against the mismatch scale (0: the model is the truth, 1: the paper's plant)."""
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    for name, v in values.items():
+        ax.plot(scales, v, "o-", label=name)
+    ax.axvline(1.0, color="k", lw=0.8, ls=":")
+    ax.set_xlabel("mismatch scale s (truth = model + s·(paper − model))")
+    ax.set_ylabel("RMS $e_1$")
+    if all(x > 0 for v in values.values() for x in v if np.isfinite(x)):
+        ax.set_yscale("log")
+    ax.set_title(title)
+    ax.legend()
+    fig.tight_layout()
+    return fig

@@ -142,10 +142,10 @@ def _reference(value: dict, path: str) -> Node:
 
 
 def _actor(value: dict, path: str) -> Node:
-    node = {"name": one_of(ACTORS), "hidden": INTS, "linear": INT}
-    if value.get("name") == "mlp":  # no head: no squash, no mu_scale
-        return node
-    return {**node, "squash": one_of(SQUASHES), "mu_scale": NUM}
+    head = {"squash": one_of(SQUASHES), "mu_scale": NUM}
+    if value.get("name") == "mlp":  # no SMC head: squash and mu_scale unused (actor.name=mlp)
+        head = {k: Omittable(v) for k, v in head.items()}
+    return {"name": one_of(ACTORS), "hidden": INTS, "linear": INT, **head}
 
 
 def _loss(value: dict, path: str) -> Node:
@@ -235,6 +235,11 @@ TRAIN: Node = {
         "progress": BOOL,
     },
     "logger": {"enabled": BOOL, "figures": BOOL},
+    "figures": {
+        "write": BOOL,
+        "grid": {"x1": NUMS, "x2": NUMS, "points": INT},
+        "mismatch_scales": NUMS,
+    },
 }
 
 

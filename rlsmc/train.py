@@ -36,12 +36,14 @@ from rlsmc.checkpoint import load_checkpoint, save_checkpoint
 from rlsmc.env import make_env, observation_layout
 from rlsmc.errors import ConfigError
 from rlsmc.evaluate import (
+    Controller,
     make_tolerances,
     rollout,
     trajectory_metrics,
     write_evaluation,
     zero_policy,
 )
+from rlsmc.figures import write_figures
 from rlsmc.io import write_json
 from rlsmc.logger import Logger
 from rlsmc.machine import machine_info
@@ -240,6 +242,11 @@ def train(cfg: DictConfig) -> dict:
         final = evaluate(out_dir=out, log=False)
     counters.wall_time_s = time.perf_counter() - t_wall0
     _export_policy(out, actor, env, cfg, loop.order)
+    if cfg.figures.write:
+        controller = Controller("policy", "nominal", policy)
+        write_figures(
+            cfg, controller, out / "figures", counters.returns, logger, counters.env_steps
+        )
     logger.figure("train/returns", returns_figure([counters.returns]), counters.env_steps)
     metrics = {
         "final": final,

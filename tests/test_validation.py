@@ -99,7 +99,13 @@ def test_train_rejects_bad_config_before_writing(overrides, start, rule, tmp_pat
 def test_evaluate_rejects_an_unknown_controller(tmp_path):
     out = tmp_path / "run"
     cfg = compose_config("evaluate", ["controller=lqr"], out)
-    _rejects(evaluate, cfg, "controller='lqr'", "one of nominal, oracle, policy", out)
+    _rejects(
+        evaluate,
+        cfg,
+        "controller='lqr'",
+        "one of nominal, oracle, boundary_layer, super_twisting, policy",
+        out,
+    )
 
 
 def test_cuda_without_cuda_is_a_config_error(tmp_path):

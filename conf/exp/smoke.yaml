@@ -17,4 +17,6 @@ trainer:
   eval_every: 2
   checkpoint_every: 2
   progress: false
+figures:
+  write: false
 tags: [smoke]

@@ -1,0 +1,8 @@
+"""A run's figures: python scripts/figures.py <run dir> [<run dir> ...] [key=value ...]"""
+
+import sys
+
+from rlsmc.figures import main
+
+if __name__ == "__main__":
+    sys.exit(main())

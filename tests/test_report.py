@@ -1,0 +1,176 @@
+"""scripts/report.py on synthetic run dirs: grouping by configuration, mean ± std over seeds
+(hand-computed), episodes to threshold, failed runs by name."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+
+import pytest
+import yaml
+
+from rlsmc.report import main, mean_std, report
+
+
+def job(root, name, overrides, script="train", metrics=None, failure=None, seed=None):
+    """A Hydra job dir: .hydra/{overrides,hydra,config}.yaml, and metrics.json or failure.json."""
+    d = root / name
+    (d / ".hydra").mkdir(parents=True)
+    (d / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump(overrides))
+    (d / ".hydra" / "hydra.yaml").write_text(yaml.safe_dump({"hydra": {"job": {"name": script}}}))
+    (d / ".hydra" / "config.yaml").write_text(yaml.safe_dump({"seed": seed or 0}))
+    if metrics is not None:
+        (d / "metrics.json").write_text(json.dumps(metrics))
+    if failure is not None:
+        (d / "failure.json").write_text(json.dumps(failure))
+    return d
+
+
+def train_metrics(seed, rms, gen, track, episodes, wall):
+    final = {
+        "train_start": {"rms_e": [rms, 9.0], "rms_track": track},
+        "generalisation": {"rms_e": [gen, 9.0], "rms_track": 2 * track},
+    }
+    return {
+        "final": final,
+        "episodes_to_threshold": episodes,
+        "wall_time_s": wall,
+        "seed": seed,
+    }
+
+
+@pytest.fixture
+def sweep(tmp_path):
+    root = tmp_path / "sweep"
+    # DDPG-SMC over three seeds; the overrides come in different orders and with a
+    # result-neutral key, and still form one configuration.
+    rows = [
+        (0, 0.1, 1.0, 0.3, 50, 10.0),
+        (1, 0.2, 2.0, 0.3, None, 20.0),
+        (2, 0.4, 6.0, 0.6, 70, 30.0),
+    ]
+    for seed, rms, gen, track, ep, wall in rows:
+        overrides = ["+exp=paper", f"seed={seed}"]
+        if seed == 1:
+            overrides = [f"seed={seed}", "trainer.progress=False", "+exp=paper"]
+        metrics = train_metrics(seed, rms, gen, track, ep, wall)
+        job(root / "ddpg", f"{seed}_smc", overrides, metrics=metrics, seed=seed)
+    job(
+        root / "ddpg",
+        "3_mlp",
+        ["+exp=paper", "actor=mlp", "seed=0"],
+        metrics=train_metrics(0, 0.5, 0.7, 0.8, None, 40.0),
+    )
+    job(
+        root / "ddpg",
+        "4_mlp",
+        ["+exp=paper", "actor=mlp", "seed=1"],
+        failure={"error": "RuntimeError", "message": "boom at episode 3"},
+    )
+    job(root / "ddpg", "5_mlp", ["+exp=paper", "actor=mlp", "seed=2"])  # killed: no metrics
+    evaluate = {
+        "rms_e": [0.99, 0.5],
+        "rms_track": 1.0,
+        "x0": [0.0, 0.0],
+        "starts": {
+            "train_start": {"rms_e": [0.99, 0.5], "rms_track": 1.0},
+            "generalisation": {"rms_e": [1.02, 0.6], "rms_track": 1.2},
+        },
+    }
+    job(
+        root / "model_based",
+        "0_nominal",
+        ["+exp=paper", "controller=nominal"],
+        "evaluate",
+        evaluate,
+    )
+    flat = {"rms_e": [0.25, 0.1], "rms_track": 0.5, "x0": [1.0, 0.0]}  # before named starts
+    job(root / "model_based", "1_old", ["+exp=paper", "controller=oracle"], "evaluate", flat)
+    return root
+
+
+def read_csv(path):
+    with open(path) as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_mean_and_sample_std_by_hand():
+    mean, std = mean_std([0.1, 0.2, 0.4])
+    assert mean == pytest.approx(0.7 / 3)
+    assert std == pytest.approx(math.sqrt(7 / 300))  # Σ(v − mean)² = 7/150, over n − 1 = 2
+    assert mean_std([10.0, 20.0, 30.0]) == pytest.approx((20.0, 10.0))
+    assert math.isnan(mean_std([3.0])[1])
+
+
+def test_per_configuration_table(sweep):
+    written = report([sweep])
+    assert set(written) == {"report.md", "report.csv", "runs.csv"}
+    assert all(p.parent == sweep for p in written.values())
+    rows = {r["configuration"]: r for r in read_csv(written["report.csv"])}
+    assert set(rows) == {
+        "train: +exp=paper",
+        "train: +exp=paper actor=mlp",
+        "evaluate: +exp=paper controller=nominal",
+        "evaluate: +exp=paper controller=oracle",
+    }
+    smc = rows["train: +exp=paper"]
+    assert smc["runs"] == "3"
+    assert float(smc["rms_e1/train_start_mean"]) == pytest.approx(0.7 / 3)
+    assert float(smc["rms_e1/train_start_std"]) == pytest.approx(math.sqrt(7 / 300))
+    assert float(smc["rms_e1/generalisation_mean"]) == pytest.approx(3.0)
+    assert float(smc["rms_e1/generalisation_std"]) == pytest.approx(math.sqrt(7.0))  # 4+1+9 / 2
+    assert float(smc["rms_track/train_start_mean"]) == pytest.approx(0.4)
+    assert float(smc["rms_track/train_start_std"]) == pytest.approx(math.sqrt(0.03))
+    assert float(smc["episodes_to_threshold_mean"]) == pytest.approx(60.0)
+    assert smc["episodes_to_threshold_n"] == "2"  # reached by 2 of the 3 runs
+    assert float(smc["wall_time_s_mean"]) == pytest.approx(20.0)
+    assert float(smc["wall_time_s_std"]) == pytest.approx(10.0)
+    mlp = rows["train: +exp=paper actor=mlp"]
+    assert mlp["runs"] == "1" and math.isnan(float(mlp["rms_e1/train_start_std"]))
+    nominal = rows["evaluate: +exp=paper controller=nominal"]
+    assert float(nominal["rms_e1/generalisation_mean"]) == pytest.approx(1.02)
+    assert nominal["episodes_to_threshold_n"] == "0" and nominal["wall_time_s_n"] == "0"
+    old = rows["evaluate: +exp=paper controller=oracle"]
+    assert float(old["rms_e1/x0=[1.0, 0.0]_mean"]) == pytest.approx(0.25)
+
+
+def test_markdown_and_failed_runs(sweep):
+    md = report([sweep])["report.md"].read_text()
+    assert "| train: +exp=paper | 3 | 0.2333 ± 0.1528 | 3 ± 2.646 |" in md
+    assert "| 60 (2/3) | 20 ± 10 |" in md
+    assert "| train: +exp=paper actor=mlp | 1 | 0.5 | 0.7 |" in md
+    assert "## Failed runs (2)" in md
+    assert "- `ddpg/4_mlp`: RuntimeError: boom at episode 3" in md
+    assert "- `ddpg/5_mlp`: no metrics.json (unfinished or killed)" in md
+    runs = read_csv(sweep / "runs.csv")
+    assert [r["run"] for r in runs if r["status"] == "ok"] == [
+        "ddpg/0_smc",
+        "ddpg/1_smc",
+        "ddpg/2_smc",
+        "ddpg/3_mlp",
+        "model_based/0_nominal",
+        "model_based/1_old",
+    ]
+    failed = {r["run"]: r["status"] for r in runs if r["status"] != "ok"}
+    assert failed == {
+        "ddpg/4_mlp": "failed: RuntimeError: boom at episode 3",
+        "ddpg/5_mlp": "failed: no metrics.json (unfinished or killed)",
+    }
+    assert [r["seed"] for r in runs[:3]] == ["0", "1", "2"]
+
+
+def test_several_run_dirs_and_out(sweep, tmp_path, capsys):
+    runs = [sweep / "ddpg" / "0_smc", sweep / "ddpg" / "2_smc"]
+    assert main([*map(str, runs), "--out", str(tmp_path / "rep")]) == 0
+    assert "| train: +exp=paper | 2 |" in capsys.readouterr().out
+    rows = read_csv(tmp_path / "rep" / "report.csv")
+    assert float(rows[0]["rms_e1/train_start_mean"]) == pytest.approx(0.25)
+    assert float(rows[0]["rms_e1/train_start_std"]) == pytest.approx(math.sqrt(0.045))
+
+
+def test_no_runs_is_one_line_error(tmp_path, capsys):
+    assert main([str(tmp_path)]) == 2
+    assert (
+        capsys.readouterr().err.strip() == f"rlsmc: error: {tmp_path}: no run dirs (.hydra/) found"
+    )
