@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup train test test-slow lint format bench results
+.PHONY: setup train test test-slow lint format bench results comparison
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -40,3 +40,6 @@ results: $(STAMP)
 		hydra.sweep.dir=docs/results/paper 'hydra.sweep.subdir=seed_$${seed}'
 	$(BIN)/python scripts/train.py -m +exp=paper_improved seed=$(SEEDS) trainer.progress=false \
 		hydra.sweep.dir=docs/results/paper_improved 'hydra.sweep.subdir=seed_$${seed}'
+
+comparison: $(STAMP)
+	PY=$(BIN)/python scripts/comparison.sh $(ARGS)
