@@ -1,0 +1,2 @@
+- +exp=paper
+- controller=nominal

@@ -1,0 +1,3 @@
+- +exp=paper
+- controller=nominal
+- eval.x0=[2,-1]

@@ -1,0 +1,3 @@
+- +exp=paper
+- controller=oracle
+- eval.x0=[2,-1]

@@ -1,0 +1,3 @@
+- +exp=paper
+- controller=boundary_layer
+- eval.x0=[2,-1]

@@ -1,0 +1,3 @@
+- +exp=paper
+- controller=super_twisting
+- eval.x0=[2,-1]

@@ -1,0 +1,3 @@
+- +exp=paper
+- seed=0
+- trainer.progress=False

@@ -1,0 +1,3 @@
+- +exp=paper
+- seed=1
+- trainer.progress=False

@@ -1,0 +1,3 @@
+- +exp=paper
+- seed=2
+- trainer.progress=False

@@ -1,0 +1,3 @@
+- +exp=paper
+- seed=3
+- trainer.progress=False

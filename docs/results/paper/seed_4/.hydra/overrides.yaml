@@ -1,0 +1,3 @@
+- +exp=paper
+- seed=4
+- trainer.progress=False

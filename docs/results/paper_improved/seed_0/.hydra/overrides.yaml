@@ -1,0 +1,3 @@
+- +exp=paper_improved
+- seed=0
+- trainer.progress=False

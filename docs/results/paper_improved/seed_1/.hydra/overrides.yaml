@@ -1,0 +1,3 @@
+- +exp=paper_improved
+- seed=1
+- trainer.progress=False

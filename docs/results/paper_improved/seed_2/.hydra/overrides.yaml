@@ -1,0 +1,3 @@
+- +exp=paper_improved
+- seed=2
+- trainer.progress=False

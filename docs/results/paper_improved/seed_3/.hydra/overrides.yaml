@@ -1,0 +1,3 @@
+- +exp=paper_improved
+- seed=3
+- trainer.progress=False

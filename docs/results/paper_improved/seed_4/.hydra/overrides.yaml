@@ -1,0 +1,3 @@
+- +exp=paper_improved
+- seed=4
+- trainer.progress=False
