@@ -40,7 +40,10 @@ def load_policy(
         meta = json.loads((folder / "policy.json").read_text())
         module = torch.jit.load(str(folder / "policy.pt"), map_location="cpu")
     except (OSError, RuntimeError, ValueError) as err:
-        raise ConfigError(f"policy.run_dir={run_dir}: unreadable policy ({err})") from None
+        reason = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise ConfigError(f"policy.run_dir={run_dir}: unreadable policy ({reason})") from None
+    if not isinstance(meta, dict):
+        raise ConfigError(f"policy.run_dir={run_dir}: unreadable policy (policy.json: no object)")
     if list(meta.get("features", [])) != list(features):
         seen = meta.get("features")
         raise ConfigError(f"env.features={list(features)}: the policy in {run_dir} observes {seen}")

@@ -133,6 +133,21 @@ def test_corrupt_or_foreign_checkpoint(content, tmp_path):
     _rejects(train, cfg, f"trainer.resume={old / 'gone'}", "no such run dir", out)
 
 
+@pytest.mark.parametrize("broken", ["policy.pt", "policy.json", "json_list"])
+def test_corrupt_policy_run_dir(broken, tmp_path):
+    old = tmp_path / "old"
+    old.mkdir()
+    torch.jit.save(torch.jit.script(torch.nn.Linear(2, 1)), str(old / "policy.pt"))
+    (old / "policy.json").write_text('{"features": ["e"]}')
+    if broken == "json_list":
+        (old / "policy.json").write_text("[1, 2]")
+    else:
+        (old / broken).write_bytes(b"\x00garbage")
+    out = tmp_path / "run"
+    cfg = compose_config("evaluate", ["controller=policy", f"policy.run_dir={old}"], out)
+    _rejects(evaluate, cfg, f"policy.run_dir={old}", "unreadable policy", out)
+
+
 def test_a_typo_inside_a_yaml_file_is_named(tmp_path):
     (tmp_path / "conf" / "exp").mkdir(parents=True)
     (tmp_path / "conf" / "exp" / "typo.yaml").write_text(TYPO_EXP)
