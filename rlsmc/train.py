@@ -38,8 +38,8 @@ from rlsmc.errors import ConfigError
 from rlsmc.evaluate import (
     Controller,
     make_tolerances,
-    rollout,
-    trajectory_metrics,
+    rollout_starts,
+    start_metrics,
     write_evaluation,
     zero_policy,
 )
@@ -140,7 +140,9 @@ def train(cfg: DictConfig) -> dict:
             best["actor"] = {k: v.detach().clone() for k, v in actor.module.state_dict().items()}
         return results
 
-    nominal_trajs = _rollout_starts(loop, zero_policy, eval_starts, cfg)
+    nominal_trajs = rollout_starts(
+        loop, zero_policy, eval_starts, cfg.eval.xhat0, int(cfg.eval.horizon), cfg.env
+    )
     updater = Updater(
         loss, opt_actor, opt_critic, target_updater, *update_schedule(cfg.loss), cfg.optim.grad_clip
     )
@@ -316,38 +318,13 @@ def _eval_starts(cfg, order: int) -> dict[str, list[float]]:
     return starts
 
 
-def _rollout_starts(loop, policy, starts: dict[str, list[float]], cfg) -> dict[str, dict]:
-    """One batched rollout over all named starts; returns per-start single-copy trajectories."""
-    x0 = torch.tensor(list(starts.values()), dtype=loop.dtype)
-    xhat0 = x0 if cfg.eval.xhat0 is None else torch.tensor([list(cfg.eval.xhat0)] * len(x0))
-    traj = rollout(
-        loop,
-        policy,
-        x0,
-        xhat0.to(loop.dtype),
-        int(cfg.eval.horizon),
-        cfg.env.features,
-        cfg.env.q,
-        float(cfg.env.q_u),
-    )
-    return {name: {k: v[i : i + 1] for k, v in traj.items()} for i, name in enumerate(starts)}
-
-
 def _evaluate(cfg, loop, policy, starts, nominal, counters, logger, out: Path | None = None):
-    trajs = _rollout_starts(loop, policy, starts, cfg)
+    trajs = rollout_starts(loop, policy, starts, cfg.eval.xhat0, int(cfg.eval.horizon), cfg.env)
     tol = make_tolerances(cfg.eval)
     results = {}
     for name, traj in trajs.items():
-        m = trajectory_metrics(traj, loop.ts, tol)
-        m.update(
-            ts=loop.ts,
-            substeps=loop.substeps,
-            integrator=loop.integrator,
-            x0=traj["x"][0, 0].tolist(),
-            xhat0=traj["x_hat"][0, 0].tolist(),
-            horizon=int(cfg.eval.horizon),
-            controller="policy",
-        )
+        m = start_metrics(loop, traj, tol)
+        m["controller"] = "policy"
         results[name] = m
         if out is not None:
             write_evaluation(out / f"eval_{name}", traj, m)
