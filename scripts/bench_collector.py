@@ -1,0 +1,85 @@
+"""Why train.py steps the env in a plain loop: per-step cost of a TorchRL Collector
+(frames_per_batch = B, one update per step as in Algorithm 1) vs env.step_and_maybe_reset, same
+process, same policy (the paper's actor with OU noise). Writes docs/bench/collector.json."""
+
+from __future__ import annotations
+
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import torch
+from hydra import compose, initialize_config_dir
+from omegaconf import open_dict
+from torchrl.collectors import Collector
+from torchrl.envs import InitTracker, TransformedEnv
+from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+from rlsmc.agent.builders import make_actor, make_exploration
+from rlsmc.build import make_loop, make_physics
+from rlsmc.env import make_env
+from rlsmc.machine import machine_info
+
+ROOT = Path(__file__).resolve().parents[1]
+STEPS, REPEATS = 140, 5
+
+
+def build():
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
+        cfg = compose("train", overrides=["+exp=paper"])
+    with open_dict(cfg):
+        cfg.paths.output_dir = "/unused"
+    physics = make_physics(cfg)
+    env = TransformedEnv(make_env(cfg.env, make_loop(cfg, physics)), InitTracker())
+    actor = make_actor(cfg.actor, env, physics.smc.a.tolist(), list(cfg.env.features))
+    return env, make_exploration(cfg.exploration, actor, env)
+
+
+def plain(env, explore) -> float:
+    td = env.reset()
+    t0 = time.perf_counter()
+    for _ in range(STEPS):
+        with torch.no_grad(), set_exploration_type(ExplorationType.RANDOM):
+            td = explore(td)
+        _, td = env.step_and_maybe_reset(td)
+    return (time.perf_counter() - t0) / STEPS
+
+
+def collector(env, explore) -> float:
+    coll = Collector(env, explore, frames_per_batch=1, total_frames=STEPS + 1)
+    it = iter(coll)
+    next(it)  # start-up excluded
+    t0 = time.perf_counter()
+    for _ in range(STEPS):
+        next(it)
+    dt = (time.perf_counter() - t0) / STEPS
+    coll.shutdown()
+    return dt
+
+
+def main() -> None:
+    torch.set_num_threads(1)
+    env, explore = build()
+    a, b = [], []
+    for _ in range(REPEATS):  # interleaved, so load affects both alike
+        a.append(plain(env, explore))
+        b.append(collector(env, explore))
+    med_a, med_b = statistics.median(a), statistics.median(b)
+    result = {
+        "plain_step_ms": {"median": med_a * 1e3, "min": min(a) * 1e3, "max": max(a) * 1e3},
+        "collector_step_ms": {"median": med_b * 1e3, "min": min(b) * 1e3, "max": max(b) * 1e3},
+        "collector_vs_plain_step": med_b / med_a,
+        "steps": STEPS,
+        "repeats": REPEATS,
+        "loadavg": list(__import__("os").getloadavg()),
+        "machine": machine_info(1),
+    }
+    out = ROOT / "docs" / "bench" / "collector.json"
+    out.write_text(json.dumps(result, indent=2) + "\n")
+    json.dump(result, sys.stdout, indent=2)
+
+
+if __name__ == "__main__":
+    main()
