@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup train test test-slow lint format bench results comparison
+.PHONY: setup train test test-slow lint format bench results comparison comparison-table
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -43,3 +43,11 @@ results: $(STAMP)
 
 comparison: $(STAMP)
 	PY=$(BIN)/python scripts/comparison.sh $(ARGS)
+
+# The README's comparison table from the committed runs (docs/results/; docs/evaluation.md).
+COMPARISON_RUNS := docs/results/model_based docs/results/paper docs/results/ddpg_mlp docs/results/td3_smc
+COMPARISON_COLUMNS := rms_e1/train_start,rms_e1/generalisation,max_abs_e1/train_start,iae_e1/train_start,tv_u/train_start,effort_u/train_start,episodes_to_threshold,wall_time_s
+comparison-table: $(STAMP)
+	mkdir -p docs/results/comparison
+	$(BIN)/python scripts/report.py $(COMPARISON_RUNS) --out docs/results/comparison \
+		--columns $(COMPARISON_COLUMNS) --into README.md:comparison > /dev/null

@@ -8,7 +8,9 @@ failed if it has a failure.json, or no metrics.json.
 Per run: RMS e1 and RMS x1 − y from every named start (train: final.<start>; evaluate:
 starts.<start>, or the flat metrics from eval.x0 for older runs), episodes_to_threshold and wall
 time (train runs). Per configuration: mean ± sample standard deviation (ddof = 1) over its runs,
-episodes_to_threshold over the runs that reached it with how many did.
+episodes_to_threshold over the runs that reached it with how many did. `--columns` picks other
+per-start metrics (docs/metrics.md; a run without one shows —), `--into FILE:MARKER` also puts
+the per-configuration table into a file between markers (the README's comparison table).
 """
 
 from __future__ import annotations
@@ -31,6 +33,22 @@ from rlsmc.io import atomic_open
 
 IGNORED = ("seed", "trainer.resume", "trainer.progress", "debug")  # do not change the result
 FIRST_STARTS = ("train_start", "generalisation")
+DEFAULT_METRICS = ("rms_e1", "rms_track")  # per start, when no --columns are asked for
+# Scalar per-start metrics of docs/metrics.md that --columns may name as <metric>/<start>.
+START_METRICS = (
+    "rms_track",
+    "iae_e1",
+    "ise_e1",
+    "itae_e1",
+    "max_abs_e1",
+    "tv_u",
+    "effort_u",
+    "sign_flips_du",
+    "settling_time_e1",
+    "reaching_time_sigma",
+    "return",
+)
+RUN_METRICS = ("episodes_to_threshold", "wall_time_s")
 
 
 @dataclass
@@ -93,7 +111,7 @@ def run_values(metrics: dict) -> dict[str, float | None]:
     out: dict[str, float | None] = {}
     for name, m in starts.items():
         out[f"rms_e1/{name}"] = _first(m.get("rms_e"))
-        out[f"rms_track/{name}"] = m.get("rms_track")
+        out |= {f"{k}/{name}": m[k] for k in START_METRICS if m.get(k) is not None}
     if "final" in metrics:
         out["episodes_to_threshold"] = metrics.get("episodes_to_threshold")
         out["wall_time_s"] = metrics.get("wall_time_s")
@@ -126,12 +144,17 @@ def collect(paths: Sequence[Path]) -> tuple[list[Run], list[Failure], Path]:
     return runs, failures, root
 
 
-def _columns(runs: Sequence[Run]) -> list[str]:
-    """rms_e1 then rms_track per start (train_start, generalisation first), then the rest."""
+def _columns(runs: Sequence[Run], columns: Sequence[str] | None = None) -> list[str]:
+    """The asked-for columns in their order; by default rms_e1 then rms_track per start
+    (train_start, generalisation first), then episodes_to_threshold and wall_time_s."""
+    if columns:
+        return list(columns)
     keys: list[str] = []
     for run in runs:
-        keys += [k for k in run.values if k not in keys]
-    tail = [k for k in ("episodes_to_threshold", "wall_time_s") if k in keys]
+        keys += [k for k in run.values if k not in keys and k.split("/")[0] in DEFAULT_METRICS]
+    keys += [k for run in runs for k in RUN_METRICS if k in run.values]
+    keys = list(dict.fromkeys(keys))
+    tail = [k for k in RUN_METRICS if k in keys]
     rank = {
         f"{m}/{s}": i
         for i, (m, s) in enumerate(itertools.product(("rms_e1", "rms_track"), FIRST_STARTS))
@@ -159,7 +182,7 @@ class Summary:
     stats: dict[str, dict[str, float | int]]
 
 
-def summarise(runs: Sequence[Run]) -> list[Summary]:
+def summarise(runs: Sequence[Run], columns: Sequence[str] | None = None) -> list[Summary]:
     """Per configuration (in order of first appearance): per column mean, std, n (values
     present); episodes_to_threshold also `reached` (runs that reached it) of `of` runs."""
     groups: dict[str, list[Run]] = {}
@@ -168,7 +191,7 @@ def summarise(runs: Sequence[Run]) -> list[Summary]:
     out = []
     for config, members in groups.items():
         stats = {}
-        for col in _columns(members):
+        for col in _columns(members, columns):
             values = [r.values.get(col) for r in members]
             present = [float(v) for v in values if v is not None and math.isfinite(float(v))]
             mean, std = mean_std(present) if present else (math.nan, math.nan)
@@ -199,15 +222,25 @@ def _md_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
     return "\n".join(lines)
 
 
-def markdown(summaries: Sequence[Summary], runs: Sequence[Run], failures: Sequence[Failure]) -> str:
-    cols = _columns(runs)
-    parts = ["## Per configuration (mean ± std over seeds)", ""]
+def configuration_table(summaries: Sequence[Summary], cols: Sequence[str]) -> str:
+    """The per-configuration markdown table (mean ± std over seeds)."""
     rows = [
         [s.config.replace("|", "\\|"), str(len(s.runs))]
         + [_cell(c, s.stats[c]) if c in s.stats else "—" for c in cols]
         for s in summaries
     ]
-    parts += [_md_table(["configuration", "runs", *cols], rows), ""]
+    return _md_table(["configuration", "runs", *cols], rows)
+
+
+def markdown(
+    summaries: Sequence[Summary],
+    runs: Sequence[Run],
+    failures: Sequence[Failure],
+    columns: Sequence[str] | None = None,
+) -> str:
+    cols = _columns(runs, columns)
+    parts = ["## Per configuration (mean ± std over seeds)", ""]
+    parts += [configuration_table(summaries, cols), ""]
     parts += ["## Per run", ""]
     rows = [
         [r.name, r.config, "—" if r.seed is None else str(r.seed)]
@@ -220,8 +253,10 @@ def markdown(summaries: Sequence[Summary], runs: Sequence[Run], failures: Sequen
     return "\n".join(parts) + "\n"
 
 
-def summary_csv(summaries: Sequence[Summary], runs: Sequence[Run]) -> str:
-    cols = _columns(runs)
+def summary_csv(
+    summaries: Sequence[Summary], runs: Sequence[Run], columns: Sequence[str] | None = None
+) -> str:
+    cols = _columns(runs, columns)
     header = ["configuration", "runs"]
     for c in cols:
         header += [f"{c}_mean", f"{c}_std", f"{c}_n"]
@@ -237,8 +272,10 @@ def summary_csv(summaries: Sequence[Summary], runs: Sequence[Run]) -> str:
     return buf.getvalue()
 
 
-def runs_csv(runs: Sequence[Run], failures: Sequence[Failure]) -> str:
-    cols = _columns(runs)
+def runs_csv(
+    runs: Sequence[Run], failures: Sequence[Failure], columns: Sequence[str] | None = None
+) -> str:
+    cols = _columns(runs, columns)
     buf = io.StringIO()
     writer = csv.writer(buf)
     writer.writerow(["run", "configuration", "seed", "status", *cols])
@@ -250,16 +287,28 @@ def runs_csv(runs: Sequence[Run], failures: Sequence[Failure]) -> str:
     return buf.getvalue()
 
 
-def report(paths: Sequence[Path], out: Path | None = None) -> dict[str, Path]:
+def replace_between_markers(text: str, marker: str, table: str) -> str:
+    """`text` with the lines between `<!-- <marker>:start -->` and `<!-- <marker>:end -->`
+    replaced by `table`; ValueError if the markers are missing or out of order."""
+    start, end = f"<!-- {marker}:start -->", f"<!-- {marker}:end -->"
+    i, j = text.find(start), text.find(end)
+    if i < 0 or j < i:
+        raise ValueError(f"markers {start} … {end} not found in order")
+    return text[: i + len(start)] + "\n" + table + "\n" + text[j:]
+
+
+def report(
+    paths: Sequence[Path], out: Path | None = None, columns: Sequence[str] | None = None
+) -> dict[str, Path]:
     """Write report.md, report.csv (per configuration) and runs.csv (per run) into `out`
     (default: the one given dir, else the inputs' common parent); returns their paths."""
     runs, failures, root = collect(paths)
-    summaries = summarise(runs)
+    summaries = summarise(runs, columns)
     folder = out or (paths[0] if len(paths) == 1 else root)
     texts = {
-        "report.md": markdown(summaries, runs, failures),
-        "report.csv": summary_csv(summaries, runs),
-        "runs.csv": runs_csv(runs, failures),
+        "report.md": markdown(summaries, runs, failures, columns),
+        "report.csv": summary_csv(summaries, runs, columns),
+        "runs.csv": runs_csv(runs, failures, columns),
     }
     written = {}
     for name, text in texts.items():
@@ -269,6 +318,11 @@ def report(paths: Sequence[Path], out: Path | None = None) -> dict[str, Path]:
     return written
 
 
+def _error(message: str) -> int:
+    print(f"rlsmc: error: {message}", file=sys.stderr)
+    return 2
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="scripts/report.py",
@@ -276,17 +330,46 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("paths", nargs="+", type=Path, help="multirun dir(s) or run dirs")
     parser.add_argument("--out", type=Path, help="folder for report.md, report.csv, runs.csv")
+    parser.add_argument(
+        "--columns",
+        help="comma-separated columns: <metric>/<start> (rms_e1, "
+        + ", ".join(START_METRICS)
+        + "), "
+        + ", ".join(RUN_METRICS),
+    )
+    parser.add_argument(
+        "--into",
+        metavar="FILE:MARKER",
+        help="also put the per-configuration table into FILE between "
+        "<!-- MARKER:start --> and <!-- MARKER:end -->",
+    )
     ns = parser.parse_args(argv)
     missing = [p for p in ns.paths if not p.is_dir()]
     if missing:
-        print(f"rlsmc: error: {missing[0]}: not a directory", file=sys.stderr)
-        return 2
+        return _error(f"{missing[0]}: not a directory")
     if not job_dirs(ns.paths):
-        print(
-            f"rlsmc: error: {' '.join(map(str, ns.paths))}: no run dirs (.hydra/) found",
-            file=sys.stderr,
-        )
-        return 2
-    written = report(ns.paths, ns.out)
+        return _error(f"{' '.join(map(str, ns.paths))}: no run dirs (.hydra/) found")
+    columns = [c.strip() for c in ns.columns.split(",") if c.strip()] if ns.columns else None
+    for col in columns or ():
+        metric, _, start = col.partition("/")
+        known = metric in RUN_METRICS if not start else metric in ("rms_e1", *START_METRICS)
+        if not known:
+            return _error(f"--columns: {col!r} is not <metric>/<start> or a run metric")
+    target = None
+    if ns.into:
+        file, _, marker = ns.into.rpartition(":")
+        target = Path(file)
+        if not file or not marker or not target.is_file():
+            return _error(f"--into {ns.into!r}: must be FILE:MARKER with an existing FILE")
+        try:
+            replace_between_markers(target.read_text(), marker, "")
+        except ValueError as err:
+            return _error(f"--into {ns.into!r}: {err}")
+    written = report(ns.paths, ns.out, columns)
+    if target is not None:
+        runs, _, _ = collect(ns.paths)
+        table = configuration_table(summarise(runs, columns), _columns(runs, columns))
+        with atomic_open(target) as fh:
+            fh.write(replace_between_markers(target.read_text(), marker, table))
     sys.stdout.write(written["report.md"].read_text())
     return 0

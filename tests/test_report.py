@@ -174,3 +174,50 @@ def test_no_runs_is_one_line_error(tmp_path, capsys):
     assert (
         capsys.readouterr().err.strip() == f"rlsmc: error: {tmp_path}: no run dirs (.hydra/) found"
     )
+
+
+def test_chosen_columns_by_hand_and_missing_metric(tmp_path, capsys):
+    """--columns: tv_u from the training start over 2 seeds (mean 3, std √2 by hand); a run
+    from before that metric existed shows — and counts 0 values."""
+    root = tmp_path / "runs"
+    for seed, tv in ((0, 2.0), (1, 4.0)):
+        m = train_metrics(seed, 0.1, 0.2, 0.3, None, 1.0)
+        m["final"]["train_start"] |= {"tv_u": tv, "max_abs_e1": 0.5 * tv}
+        job(root / "new", f"seed_{seed}", ["+exp=paper", f"seed={seed}"], metrics=m, seed=seed)
+    job(root / "old", "seed_0", ["actor=mlp"], metrics=train_metrics(0, 0.1, 0.2, 0.3, 5, 1.0))
+    cols = "rms_e1/train_start,tv_u/train_start,max_abs_e1/train_start,episodes_to_threshold"
+    assert main([str(root), "--columns", cols]) == 0
+    out = capsys.readouterr().out
+    assert "| runs | rms_e1/train_start | tv_u/train_start | max_abs_e1/train_start |" in out
+    assert f"| train: +exp=paper | 2 | 0.1 ± 0 | 3 ± {math.sqrt(2):.4g} | 1.5 ± 0.7071 |" in out
+    assert "| train: actor=mlp | 1 | 0.1 | — | — | 5 (1/1) |" in out
+
+
+def test_table_into_file_between_markers(sweep, tmp_path):
+    readme = tmp_path / "README.md"
+    readme.write_text("# T\n<!-- cmp:start -->\nold table\n<!-- cmp:end -->\ntail\n")
+    assert main([str(sweep), "--columns", "rms_e1/train_start", "--into", f"{readme}:cmp"]) == 0
+    text = readme.read_text()
+    assert "old table" not in text
+    assert text.startswith("# T\n<!-- cmp:start -->\n| configuration | runs | rms_e1/train_start |")
+    assert "| train: +exp=paper | 3 | 0.2333 ± 0.1528 |\n" in text
+    assert text.endswith("<!-- cmp:end -->\ntail\n")
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--columns", "rms_e1/train_start,bogus/train_start"], "--columns: 'bogus/train_start'"),
+        (["--into", "{readme}:nomarker"], "markers <!-- nomarker:start -->"),
+        (["--into", "{missing}:cmp"], "must be FILE:MARKER with an existing FILE"),
+    ],
+)
+def test_bad_columns_or_target_is_one_line_error(sweep, tmp_path, capsys, args, message):
+    readme = tmp_path / "README.md"
+    readme.write_text("no markers\n")
+    args = [a.format(readme=readme, missing=tmp_path / "nope.md") for a in args]
+    assert main([str(sweep), *args]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("rlsmc: error: ") and message in err and err.count("\n") == 1
+    assert readme.read_text() == "no markers\n"
+    assert not (sweep / "report.md").exists()

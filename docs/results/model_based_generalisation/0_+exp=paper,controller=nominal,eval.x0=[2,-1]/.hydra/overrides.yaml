@@ -1,3 +1,0 @@
-- +exp=paper
-- controller=nominal
-- eval.x0=[2,-1]

@@ -1,3 +1,0 @@
-- +exp=paper
-- controller=oracle
-- eval.x0=[2,-1]

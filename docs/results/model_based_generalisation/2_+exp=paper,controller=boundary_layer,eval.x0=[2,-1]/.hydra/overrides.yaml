@@ -1,3 +1,0 @@
-- +exp=paper
-- controller=boundary_layer
-- eval.x0=[2,-1]

@@ -1,3 +1,0 @@
-- +exp=paper
-- controller=super_twisting
-- eval.x0=[2,-1]
