@@ -171,8 +171,22 @@ def rollout_starts(
     """One batched rollout over all named starts (x̂0 = x0 unless given); per-start
     single-copy trajectories."""
     x0 = torch.tensor([list(map(float, v)) for v in starts.values()], dtype=plants.dtype)
+    traj = rollout_batch(plants, policy, x0, xhat0, horizon, env_cfg)
+    return {name: {k: v[i : i + 1] for k, v in traj.items()} for i, name in enumerate(starts)}
+
+
+def rollout_batch(
+    plants: CoupledPlants,
+    policy: Policy,
+    x0: Tensor,
+    xhat0: Sequence[float] | None,
+    horizon: int,
+    env_cfg,
+) -> dict[str, Tensor]:
+    """rollout from the starts x0 [B, n] (x̂0 = x0 unless given) with the env config's
+    features and reward weights."""
     xh = x0 if xhat0 is None else torch.tensor([list(map(float, xhat0))] * len(x0))
-    traj = rollout(
+    return rollout(
         plants,
         policy,
         x0,
@@ -182,7 +196,6 @@ def rollout_starts(
         env_cfg.q,
         float(env_cfg.q_u),
     )
-    return {name: {k: v[i : i + 1] for k, v in traj.items()} for i, name in enumerate(starts)}
 
 
 def start_metrics(plants: CoupledPlants, traj: dict[str, Tensor], tol: Tolerances) -> dict:

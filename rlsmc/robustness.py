@@ -13,7 +13,7 @@ from omegaconf import DictConfig, open_dict
 from rlsmc.build import make_loop, make_physics
 from rlsmc.coupled import CoupledPlants
 from rlsmc.errors import ConfigError
-from rlsmc.evaluate import Policy, rollout
+from rlsmc.evaluate import Policy, rollout_batch
 from rlsmc.metrics import rms
 
 
@@ -45,18 +45,8 @@ def rms_e1_grid(
     x0 = torch.zeros(X1.size, plants.order, dtype=plants.dtype)
     x0[:, 0] = torch.as_tensor(X1.reshape(-1), dtype=plants.dtype)
     x0[:, 1] = torch.as_tensor(X2.reshape(-1), dtype=plants.dtype)
-    xh = x0 if xhat0 is None else torch.tensor([list(map(float, xhat0))] * len(x0))
     with np.errstate(invalid="ignore", over="ignore"):
-        traj = rollout(
-            plants,
-            policy,
-            x0,
-            xh.to(plants.dtype),
-            horizon,
-            env_cfg.features,
-            env_cfg.q,
-            float(env_cfg.q_u),
-        )
+        traj = rollout_batch(plants, policy, x0, xhat0, horizon, env_cfg)
         values = rms(traj["e"][:, 1:, 0].numpy(), axis=1)
     return values.reshape(X1.shape)
 
@@ -80,18 +70,8 @@ def rms_e1_vs_mismatch(
             scaled.plant.mismatch = float(s)
         plants = make_loop(scaled, make_physics(scaled), law=law)
         x = torch.tensor(x0, dtype=plants.dtype)
-        xh = x if cfg.eval.xhat0 is None else torch.tensor([list(cfg.eval.xhat0)] * len(x))
         with np.errstate(invalid="ignore", over="ignore"):
-            traj = rollout(
-                plants,
-                policy,
-                x,
-                xh.to(plants.dtype),
-                int(cfg.eval.horizon),
-                cfg.env.features,
-                cfg.env.q,
-                float(cfg.env.q_u),
-            )
+            traj = rollout_batch(plants, policy, x, cfg.eval.xhat0, int(cfg.eval.horizon), cfg.env)
             values = rms(traj["e"][:, 1:, 0].numpy(), axis=1)
         for name, v in zip(starts, values, strict=True):
             out[name].append(float(v))
