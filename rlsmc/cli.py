@@ -4,8 +4,12 @@ Single run: bad input becomes one line on stderr and exit code 2, and the run di
 when it holds only Hydra's own files. Other errors keep Hydra's report (traceback, exit 1).
 
 Multirun: a job that raises writes failure.json (error type, one-line message, traceback) into
-its own output dir, logs one line and returns NaN, so the other jobs go on; at the end of the
-sweep `SweepFailures` prints one line per failed job and exits 1.
+its own output dir, logs one line and returns None (a sweeper records the trial as failed;
+NaN would break hydra-optuna-sweeper), so the other jobs go on; at the end of the sweep
+`SweepFailures` prints one line per failed job and exits 1. A non-finite objective (a diverged
+run) is returned as None too.
+
+Every run dir also gets versions.json and config.resolved.yaml (rlsmc/provenance.py) first.
 """
 
 from __future__ import annotations
@@ -21,11 +25,12 @@ from pathlib import Path
 from typing import Any
 
 from hydra.experimental.callback import Callback
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 from rlsmc.errors import ConfigError
+from rlsmc.provenance import RESOLVED, VERSIONS, write_provenance
 
-HYDRA_ONLY = {".hydra"}
+HYDRA_ONLY = {".hydra", VERSIONS, RESOLVED}
 FAILURE = "failure.json"
 log = logging.getLogger("rlsmc")
 
@@ -34,23 +39,37 @@ def run(
     fn: Callable[[DictConfig], Any],
     cfg: DictConfig,
     objective: Callable[[Any], float] = lambda result: result,
-) -> Any:
+) -> float | None:
     """objective(fn(cfg)), with bad input and failed sweep jobs handled as described above."""
     out = _multirun_output_dir()
     if out is not None:
         (out / FAILURE).unlink(missing_ok=True)  # a stale record from an earlier sweep
+    run_dir = _output_dir()
+    if run_dir is not None:
+        write_provenance(
+            run_dir,
+            cfg,
+            OmegaConf.select(cfg, "seed", default=None, throw_on_resolution_failure=False),
+        )
     try:
         result = fn(cfg)
     except Exception as err:
         if out is not None:
-            _record_failure(out, err, debug=cfg.get("debug") is True)
-            return math.nan
+            _record_failure(out, err, cfg, debug=cfg.get("debug") is True)
+            return None
         if not isinstance(err, ConfigError) or cfg.get("debug") is True:
             raise
         _remove_unused_run_dir()
         print(f"rlsmc: error: {err}", file=sys.stderr)
         sys.exit(2)
-    return objective(result)
+    value = objective(result)
+    return float(value) if value is not None and math.isfinite(value) else None
+
+
+def _output_dir() -> Path | None:
+    from hydra.core.hydra_config import HydraConfig
+
+    return Path(HydraConfig.get().runtime.output_dir) if HydraConfig.initialized() else None
 
 
 def _multirun_output_dir() -> Path | None:
@@ -62,7 +81,7 @@ def _multirun_output_dir() -> Path | None:
     return Path(HydraConfig.get().runtime.output_dir)
 
 
-def _record_failure(out: Path, err: Exception, debug: bool) -> None:
+def _record_failure(out: Path, err: Exception, cfg: DictConfig, debug: bool) -> None:
     from hydra.core.hydra_config import HydraConfig
 
     from rlsmc.io import write_json
@@ -77,6 +96,7 @@ def _record_failure(out: Path, err: Exception, debug: bool) -> None:
             "config_error": isinstance(err, ConfigError),
             "overrides": list(HydraConfig.get().overrides.task),
             "job_num": job.num,
+            "seed": OmegaConf.select(cfg, "seed", default=None, throw_on_resolution_failure=False),
             "traceback": "".join(traceback.format_exception(err)),
         },
     )

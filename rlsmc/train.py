@@ -49,6 +49,7 @@ from rlsmc.logger import Logger
 from rlsmc.machine import machine_info
 from rlsmc.plots import closed_loop_figure, returns_figure
 from rlsmc.policy_io import save_policy
+from rlsmc.provenance import job_overrides
 from rlsmc.schema import validate_config
 
 STORED_KEYS = (
@@ -271,8 +272,7 @@ def train(cfg: DictConfig) -> dict:
     write_json(out / "metrics.json", metrics)
     if cfg.trainer.checkpoint_every:
         checkpoint(td)
-    hp = {k: v for k, v in _flat(cfg).items() if isinstance(v, int | float | str | bool)}
-    logger.hparams(hp, {"hparam/rms_e1": final["train_start"]["rms_e"][0]})
+    logger.hparams(_hparams(cfg, job_overrides()), _hparam_metrics(metrics))
     logger.close()
     return metrics
 
@@ -396,6 +396,37 @@ def _export_policy(out: Path, actor, env, cfg, order: int) -> None:
     }
     save_policy(out, module, example, meta)
     actor.module.to(cfg.device)
+
+
+# Overrides that do not change what a run computes, left out of the TensorBoard hparams.
+NOT_HPARAMS = ("trainer.resume", "trainer.progress", "debug", "logger")
+
+
+def _hparams(cfg, overrides: list[str]) -> dict:
+    """TensorBoard hparams of a run: the seed and each key its overrides set (a sweep's swept
+    keys among them), with the run's value; a config-group choice (+exp=…, actor=mlp) as named."""
+    flat = _flat(cfg)
+    hp: dict = {"seed": int(cfg.seed)}
+    for override in overrides:
+        key, _, value = override.partition("=")
+        key = key.lstrip("~+")
+        if key.startswith(("hydra.", *NOT_HPARAMS)):
+            continue
+        leaf = flat.get(key, value)  # not a leaf: a group choice, named by its override
+        hp[key] = leaf if isinstance(leaf, int | float | str | bool) else str(leaf)
+    return hp
+
+
+def _hparam_metrics(metrics: dict) -> dict[str, float]:
+    """The final numbers compared across a sweep's jobs (the finite ones)."""
+    final, returns = metrics["final"], metrics["episode_returns"]
+    values = {
+        "hparam/rms_e1": final["train_start"]["rms_e"][0],
+        "hparam/rms_e1_generalisation": final.get("generalisation", {}).get("rms_e", [None])[0],
+        "hparam/mean_return_last10": float(np.mean(returns[-10:])) if returns else None,
+        "hparam/episodes_to_threshold": metrics["episodes_to_threshold"],
+    }
+    return {k: float(v) for k, v in values.items() if v is not None and np.isfinite(v)}
 
 
 def _flat(cfg) -> dict:
