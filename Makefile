@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup train test test-slow lint format bench results comparison
+.PHONY: setup train test test-slow lint format bench results comparison ablations
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -43,3 +43,19 @@ results: $(STAMP)
 
 comparison: $(STAMP)
 	PY=$(BIN)/python scripts/comparison.sh $(ARGS)
+
+# The required ablations (docs/sweeps.md): each a Hydra sweep over its values x seeds 0,1,2 on
+# paper_improved, run in parallel on this machine's cores (hydra/launcher=local), into
+# docs/results/ablations/<name>/, then report.py's tables: docs/results/ablations/<name>.md.
+# Budget and parallelism: make ablations EPISODES=20 JOBS=2 (empty: the experiment's own values).
+ABLATIONS ?= qu squash mismatch
+EPISODES ?=
+JOBS ?=
+ablations: $(STAMP)
+	@status=0; for name in $(ABLATIONS); do \
+		dir=docs/results/ablations/$$name; \
+		$(BIN)/python scripts/train.py -m +exp=ablate_$$name hydra/launcher=local \
+			trainer.progress=false $(if $(EPISODES),trainer.episodes=$(EPISODES)) \
+			$(if $(JOBS),hydra.launcher.n_jobs=$(JOBS)) hydra.sweep.dir=$$dir $(ARGS) || status=1; \
+		$(BIN)/python scripts/report.py $$dir > $$dir.md.tmp && mv $$dir.md.tmp $$dir.md || status=1; \
+	done; exit $$status
