@@ -117,6 +117,7 @@ def test_a_tiny_optuna_search_finds_the_better_of_its_trials(tmp_path):
             "trainer.progress=false",
             "logger.enabled=false",
             f"hydra.sweep.dir={sweep}",
+            "hydra.sweep.subdir=${hydra.job.num}",  # as docs/sweeps.md says (file-name limit)
         ],
         cwd=ROOT,
         capture_output=True,

@@ -2,7 +2,9 @@
 # the final deterministic RMS e1 from the training start (lower is better; a failed or diverged
 # trial returns None and is recorded as failed). Combine with a launcher for parallel trials:
 #   python scripts/train.py -m +exp=paper_improved hydra/sweeper=optuna_search \
-#       hydra/launcher=local hydra.sweeper.n_jobs=2 trainer.episodes=50
+#       hydra/launcher=local hydra.sweeper.n_jobs=2 trainer.episodes=50 'hydra.sweep.subdir=${hydra.job.num}'
+# (name trials by number: the default subdir spells out the sampled floats and passes the
+# file-name limit; conf/train.yaml's hydra.sweep.subdir outranks a sweeper config's.)
 # Results: <sweep dir>/optimization_results.yaml (best_params, best_value).
 defaults:
   - optuna
