@@ -188,10 +188,12 @@ def test_ray_local_multirun_and_report():
     # Ray's socket paths must stay short (AF_UNIX limit): a temp dir directly under /tmp.
     ray_tmp = tempfile.mkdtemp(prefix="ray", dir="/tmp" if os.path.isdir("/tmp") else None)
     sweep = Path(ray_tmp) / "sweep"
+    # RAY_worker_niceness: Ray's workers add 15 to their niceness, starved on a busy machine.
     env = os.environ | {
         "RAY_TMPDIR": ray_tmp,
         "RAY_USAGE_STATS_ENABLED": "0",
         "RAY_DEDUP_LOGS": "0",
+        "RAY_worker_niceness": "0",
     }
     try:
         proc = train(
