@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup train test test-slow lint format bench results comparison ablations
+.PHONY: setup train test test-slow lint format bench results comparison
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -33,21 +33,11 @@ format: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python scripts/bench_env.py
 
-# The committed 5-seed results of the paper's experiment and of paper_improved (docs/results/).
-SEEDS ?= 0,1,2,3,4
-results: $(STAMP)
-	$(BIN)/python scripts/train.py -m +exp=paper seed=$(SEEDS) trainer.progress=false \
-		hydra.sweep.dir=docs/results/paper 'hydra.sweep.subdir=seed_$${seed}'
-	$(BIN)/python scripts/train.py -m +exp=paper_improved seed=$(SEEDS) trainer.progress=false \
-		hydra.sweep.dir=docs/results/paper_improved 'hydra.sweep.subdir=seed_$${seed}'
-
-comparison: $(STAMP)
-	PY=$(BIN)/python scripts/comparison.sh $(ARGS)
-
 # The required ablations (docs/sweeps.md): each a Hydra sweep over its values x seeds 0,1,2 on
 # paper_improved, run in parallel on this machine's cores (hydra/launcher=local), into
 # docs/results/ablations/<name>/, then report.py's tables: docs/results/ablations/<name>.md.
 # Budget and parallelism: make ablations EPISODES=20 JOBS=2 (empty: the experiment's own values).
+.PHONY: ablations
 ABLATIONS ?= qu squash mismatch
 EPISODES ?=
 JOBS ?=
@@ -59,3 +49,14 @@ ablations: $(STAMP)
 			$(if $(JOBS),hydra.launcher.n_jobs=$(JOBS)) hydra.sweep.dir=$$dir $(ARGS) || status=1; \
 		$(BIN)/python scripts/report.py $$dir > $$dir.md.tmp && mv $$dir.md.tmp $$dir.md || status=1; \
 	done; exit $$status
+
+# The committed 5-seed results of the paper's experiment and of paper_improved (docs/results/).
+SEEDS ?= 0,1,2,3,4
+results: $(STAMP)
+	$(BIN)/python scripts/train.py -m +exp=paper seed=$(SEEDS) trainer.progress=false \
+		hydra.sweep.dir=docs/results/paper 'hydra.sweep.subdir=seed_$${seed}'
+	$(BIN)/python scripts/train.py -m +exp=paper_improved seed=$(SEEDS) trainer.progress=false \
+		hydra.sweep.dir=docs/results/paper_improved 'hydra.sweep.subdir=seed_$${seed}'
+
+comparison: $(STAMP)
+	PY=$(BIN)/python scripts/comparison.sh $(ARGS)
