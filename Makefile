@@ -33,6 +33,23 @@ format: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python scripts/bench_env.py
 
+# The required ablations (docs/sweeps.md): each a Hydra sweep over its values x seeds 0,1,2 on
+# paper_improved, run in parallel on this machine's cores (hydra/launcher=local), into
+# docs/results/ablations/<name>/, then report.py's tables: docs/results/ablations/<name>.md.
+# Budget and parallelism: make ablations EPISODES=20 JOBS=2 (empty: the experiment's own values).
+.PHONY: ablations
+ABLATIONS ?= qu squash mismatch
+EPISODES ?=
+JOBS ?=
+ablations: $(STAMP)
+	@status=0; for name in $(ABLATIONS); do \
+		dir=docs/results/ablations/$$name; \
+		$(BIN)/python scripts/train.py -m +exp=ablate_$$name hydra/launcher=local \
+			trainer.progress=false $(if $(EPISODES),trainer.episodes=$(EPISODES)) \
+			$(if $(JOBS),hydra.launcher.n_jobs=$(JOBS)) hydra.sweep.dir=$$dir $(ARGS) || status=1; \
+		$(BIN)/python scripts/report.py $$dir > $$dir.md.tmp && mv $$dir.md.tmp $$dir.md || status=1; \
+	done; exit $$status
+
 # The committed 5-seed results of the paper's experiment and of paper_improved (docs/results/).
 SEEDS ?= 0,1,2,3,4
 results: $(STAMP)
