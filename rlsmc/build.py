@@ -26,7 +26,13 @@ def make_physics(cfg: DictConfig) -> Physics:
     return Physics(true, model, reference, make_smc(cfg.smc, model, reference))
 
 
-def make_loop(cfg: DictConfig, physics: Physics, law: str = "nominal") -> CoupledPlants:
-    """The coupled plants with the law `law` (rlsmc.smc.LAWS) on the original plant."""
+def make_loop(
+    cfg: DictConfig, physics: Physics, law: str = "nominal", compile: bool | None = None
+) -> CoupledPlants:
+    """The coupled plants with the law `law` (rlsmc.smc.LAWS) on the original plant;
+    `compile` overrides env.compile (train's evaluation rollouts stay eager: one compilation
+    per batch size)."""
     control_law = make_law(law, cfg.smc, physics.true, physics.model, physics.smc)
-    return make_coupled(cfg.env, physics.true, physics.model, physics.smc, law=control_law)
+    return make_coupled(
+        cfg.env, physics.true, physics.model, physics.smc, law=control_law, compile=compile
+    )

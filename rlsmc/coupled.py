@@ -50,6 +50,7 @@ class CoupledPlants:
         law: str | ControlLaw = "nominal",
         oracle: OracleSMC | None = None,
         dtype: torch.dtype = torch.float64,
+        compile: bool = False,
     ) -> None:
         self.control_law = resolve_law(law, model, oracle)
         self.law = self.control_law.name
@@ -61,6 +62,9 @@ class CoupledPlants:
         self.dtype = dtype
         self._step = INTEGRATORS[integrator]
         self._plants = stack(true, model, dtype=dtype)
+        # Opt-in: one sample (all substeps, laws and integrator) as one torch.compile'd graph,
+        # compiled per batch size on first use (docs/bench: cost, speed, trajectories).
+        self._advance = torch.compile(self._advance_eager, dynamic=False) if compile else None
 
     def initial_law_state(self, batch: int) -> Tensor | None:
         """z at t = 0 for `batch` copies: None for a memoryless law."""
@@ -81,6 +85,13 @@ class CoupledPlants:
         self, t: Tensor, X: Tensor, u1: Tensor, z: Tensor | None = None
     ) -> tuple[Tensor, Tensor, Tensor | None]:
         """One sample: (t, X, z) -> (t + ts, X', z'), u1 of shape [B] held throughout."""
+        if self._advance is not None:
+            return self._advance(t, X, u1, z)
+        return self._advance_eager(t, X, u1, z)
+
+    def _advance_eager(
+        self, t: Tensor, X: Tensor, u1: Tensor, z: Tensor | None = None
+    ) -> tuple[Tensor, Tensor, Tensor | None]:
         for j in range(self.substeps):
             tj = t + j * self.h
             c = self.controls(tj, X, u1, z)
@@ -123,6 +134,7 @@ def make_coupled(
     smc: NominalSMC,
     oracle: OracleSMC | None = None,
     law: ControlLaw | None = None,
+    compile: bool | None = None,
 ) -> CoupledPlants:
     """The coupled plants under the simulation settings of the `env` node; the law on the
     original plant is `law`, else the oracle if given, else the nominal law."""
@@ -146,4 +158,5 @@ def make_coupled(
         law=law if law is not None else "oracle" if oracle is not None else "nominal",
         oracle=oracle,
         dtype=DTYPES[cfg.dtype],
+        compile=bool(cfg.compile) if compile is None else compile,
     )

@@ -203,6 +203,7 @@ TRAIN: Node = {
         "x0_high": optional(NUMS),
         "features": list_of(one_of(FEATURES)),
         "divergence_bound": NUM,
+        "compile": BOOL,
     },
     "actor": _actor,
     "critic": {"obs_hidden": INTS, "action_hidden": INTS, "joint_hidden": INTS},
@@ -222,6 +223,8 @@ TRAIN: Node = {
         "tau": NUM,
         "weight_decay": NUM,
         "grad_clip": optional(NUM),
+        "fused": BOOL,
+        "bf16_autocast": BOOL,
     },
     "trainer": {
         "episodes": INT,

@@ -93,8 +93,9 @@ def train(cfg: DictConfig) -> dict:
     device = _device(cfg.device)
 
     physics = make_physics(cfg)
-    loop = make_loop(cfg, physics)
-    env = TransformedEnv(make_env(cfg.env, loop, device=device), InitTracker())
+    loop = make_loop(cfg, physics, compile=False)  # evaluation rollouts
+    env_loop = make_loop(cfg, physics) if cfg.env.compile else loop
+    env = TransformedEnv(make_env(cfg.env, env_loop, device=device), InitTracker())
     env.set_seed(int(cfg.seed))
     surface = physics.smc.a.tolist()
     actor = make_actor(cfg.actor, env, surface, list(cfg.env.features)).to(device)
@@ -144,7 +145,13 @@ def train(cfg: DictConfig) -> dict:
         loop, zero_policy, eval_starts, cfg.eval.xhat0, int(cfg.eval.horizon), cfg.env
     )
     updater = Updater(
-        loss, opt_actor, opt_critic, target_updater, *update_schedule(cfg.loss), cfg.optim.grad_clip
+        loss,
+        opt_actor,
+        opt_critic,
+        target_updater,
+        *update_schedule(cfg.loss),
+        cfg.optim.grad_clip,
+        bool(cfg.optim.bf16_autocast),
     )
 
     def update() -> dict[str, float]:
@@ -180,6 +187,7 @@ def train(cfg: DictConfig) -> dict:
     times = {"env": 0.0, "update": 0.0, "eval": 0.0}
     losses: list[dict[str, float]] = []
     t_wall0 = time.perf_counter() - counters.wall_time_s
+    t_loop, t_loop_cpu = time.perf_counter(), time.process_time()
     total_episodes = int(cfg.trainer.episodes)
     while counters.episodes < total_episodes:
         t0 = time.perf_counter()
@@ -235,6 +243,7 @@ def train(cfg: DictConfig) -> dict:
                 counters.wall_time_s = time.perf_counter() - t_wall0
                 checkpoint(td)
     progress.close()
+    loop_s = {"wall": time.perf_counter() - t_loop, "cpu": time.process_time() - t_loop_cpu}
 
     # Final deterministic evaluation (of the last policy, or of the best evaluated one when
     # trainer.keep=best: selected on the training start only), exports and the run's metrics.
@@ -265,6 +274,7 @@ def train(cfg: DictConfig) -> dict:
         "wall_time_s": counters.wall_time_s,
         "process_time_s": time.perf_counter() - t_start,
         "time_split_s": times,
+        "loop_time_s": loop_s,  # this process's training loop (a resumed run: since resuming)
         "seed": int(cfg.seed),
         "machine": machine_info(int(cfg.threads)),
     }

@@ -21,3 +21,4 @@ x0_high: null
 features: [e]
 # |state| above this, or a non-finite state or action, ends the episode as diverged.
 divergence_bound: 1000.0
+compile: false         # true: torch.compile the sample step (integrator + laws), docs/bench

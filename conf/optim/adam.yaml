@@ -4,3 +4,5 @@ critic_lr: 5.0e-3
 tau: 5.0e-3
 weight_decay: 0.0
 grad_clip: null        # max grad norm per network, or null
+fused: true            # torch.optim.Adam(fused=True): one kernel per step (docs/bench)
+bf16_autocast: false   # true: the update's matrix multiplies in bfloat16 (docs/bench: effect)

@@ -16,6 +16,7 @@ from torchrl.modules import OrnsteinUhlenbeckProcessModule, ValueOperator
 from torchrl.objectives import DDPGLoss, SoftUpdate, TD3Loss, ValueEstimators
 
 from rlsmc.agent.networks import MLPActor, SMCActor, TwoBranchCritic
+from rlsmc.agent.target import ForeachSoftUpdate
 from rlsmc.env import observation_layout
 from rlsmc.errors import ConfigError
 
@@ -171,7 +172,8 @@ def critic_params(loss: DDPGLoss | TD3Loss) -> list[torch.Tensor]:
 
 
 def make_optimizers(cfg, loss: DDPGLoss | TD3Loss) -> tuple[torch.optim.Adam, torch.optim.Adam]:
-    """Adam for the actor (alpha_a) and the critic (alpha_c)."""
+    """Adam for the actor (alpha_a) and the critic (alpha_c); optim.fused: one fused kernel per
+    step (docs/bench: same update rule, different rounding order than the per-tensor loop)."""
     for key in ("actor_lr", "critic_lr"):
         if not float(cfg[key]) > 0:
             raise ConfigError(f"optim.{key}={cfg[key]}: must be > 0")
@@ -179,7 +181,7 @@ def make_optimizers(cfg, loss: DDPGLoss | TD3Loss) -> tuple[torch.optim.Adam, to
         raise ConfigError(f"optim.weight_decay={cfg.weight_decay}: must be >= 0")
     if cfg.grad_clip is not None and not float(cfg.grad_clip) > 0:
         raise ConfigError(f"optim.grad_clip={cfg.grad_clip}: must be > 0 or null")
-    kw = {"weight_decay": float(cfg.weight_decay)}
+    kw = {"weight_decay": float(cfg.weight_decay), "fused": bool(cfg.fused)}
     actor = torch.optim.Adam(
         list(loss.actor_network_params.values(True, True)), lr=float(cfg.actor_lr), **kw
     )
@@ -190,4 +192,4 @@ def make_optimizers(cfg, loss: DDPGLoss | TD3Loss) -> tuple[torch.optim.Adam, to
 def make_target_updater(cfg, loss: DDPGLoss | TD3Loss) -> SoftUpdate:
     if not 0 < float(cfg.tau) <= 1:
         raise ConfigError(f"optim.tau={cfg.tau}: must be in (0, 1]")
-    return SoftUpdate(loss, tau=float(cfg.tau))
+    return ForeachSoftUpdate(loss, tau=float(cfg.tau))

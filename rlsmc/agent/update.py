@@ -24,10 +24,12 @@ class Updater:
         value_key: str,
         policy_delay: int,
         grad_clip: float | None,
+        bf16_autocast: bool = False,
     ) -> None:
         self.loss, self.opt_actor, self.opt_critic = loss, opt_actor, opt_critic
         self.target_updater, self.value_key = target_updater, value_key
         self.policy_delay, self.grad_clip = policy_delay, grad_clip
+        self.bf16_autocast = bf16_autocast
         self.params = {
             "actor": list(loss.actor_network_params.values(True, True)),
             "critic": critic_params(loss),
@@ -37,14 +39,19 @@ class Updater:
         """Update from `batch`, the `updates_done`-th update; None (nothing changed) if a loss is
         not finite."""
         with_actor = updates_done % self.policy_delay == 0
-        if with_actor:
-            out = self.loss(batch)
-            losses = {"loss_actor": out["loss_actor"], "loss_value": out[self.value_key]}
-        else:
-            value_loss = (
-                self.loss.value_loss if isinstance(self.loss, TD3Loss) else self.loss.loss_value
-            )
-            losses = {"loss_value": value_loss(batch)[0]}
+        device = batch.device.type if batch.device is not None else "cpu"
+        # Opt-in: the networks' matrix multiplies in bfloat16 (fp32 weights, losses, Adam).
+        with torch.autocast(device, dtype=torch.bfloat16, enabled=self.bf16_autocast):
+            if with_actor:
+                out = self.loss(batch)
+                losses = {"loss_actor": out["loss_actor"], "loss_value": out[self.value_key]}
+            else:
+                value_loss = (
+                    self.loss.value_loss
+                    if isinstance(self.loss, TD3Loss)
+                    else self.loss.loss_value
+                )
+                losses = {"loss_value": value_loss(batch)[0]}
         total = sum(losses.values())
         self.opt_actor.zero_grad(set_to_none=True)
         self.opt_critic.zero_grad(set_to_none=True)
