@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup train test test-slow lint format bench results comparison
+.PHONY: setup train test test-slow lint format bench bench-all results comparison
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -32,6 +32,11 @@ format: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python scripts/bench_env.py
+
+# Issue 6's benchmarks (needs the bench extra): docs/bench/results.json and the README table.
+bench-all: $(STAMP)
+	$(BIN)/pip install -q -e '.[dev,bench]'
+	$(BIN)/python scripts/bench.py
 
 # The committed 5-seed results of the paper's experiment and of paper_improved (docs/results/).
 SEEDS ?= 0,1,2,3,4

@@ -64,7 +64,12 @@ class CoupledPlants:
         self._plants = stack(true, model, dtype=dtype)
         # Opt-in: one sample (all substeps, laws and integrator) as one torch.compile'd graph,
         # compiled per batch size on first use (docs/bench: cost, speed, trajectories).
-        self._advance = torch.compile(self._advance_eager, dynamic=False) if compile else None
+        # cpp_wrapper: the graph's kernels are launched from C++, not Python (B = 1: 1.4x).
+        self._advance = (
+            torch.compile(self._advance_eager, dynamic=False, options={"cpp_wrapper": True})
+            if compile
+            else None
+        )
 
     def initial_law_state(self, batch: int) -> Tensor | None:
         """z at t = 0 for `batch` copies: None for a memoryless law."""

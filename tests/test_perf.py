@@ -88,7 +88,9 @@ def test_plain_loop_has_the_pipelines_math(fused):
         for name, p in module.named_parameters():
             key = next(k for k in ours if k.endswith(name))
             torch.testing.assert_close(ours[key], p.detach(), rtol=1e-4, atol=1e-6)
-    assert any(not torch.equal(a, b) for a, b in zip(start, _params(plain.critic)))  # moved
+    assert any(
+        not torch.equal(a, b) for a, b in zip(start, _params(plain.critic), strict=True)
+    )  # moved
 
 
 def test_bf16_autocast_update_moves_like_float32():
@@ -102,7 +104,11 @@ def test_bf16_autocast_update_moves_like_float32():
     deltas = []
     for agent in agents:
         assert agent.updater(agent.buffer[rows], 0) is not None
-        deltas.append(torch.cat([(p - s).flatten() for p, s in zip(_params(agent.critic), start)]))
+        deltas.append(
+            torch.cat(
+                [(p - s).flatten() for p, s in zip(_params(agent.critic), start, strict=True)]
+            )
+        )
     cos = torch.nn.functional.cosine_similarity(deltas[0], deltas[1], dim=0)
     assert cos > 0.9
     assert not torch.equal(deltas[0], deltas[1])  # bf16 did round differently
@@ -146,3 +152,11 @@ def test_gym_wrapper_is_the_torchrl_env():
         assert terminated == bool(td["terminated"]) and truncated == bool(td["truncated"])
         if terminated or truncated:
             break
+
+
+@pytest.mark.parametrize("key", ["optim.fused", "optim.bf16_autocast", "env.compile"])
+def test_new_switches_are_typed(key):
+    from rlsmc.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
+        paper_config([f"{key}=3"])

@@ -47,9 +47,7 @@ class Updater:
                 losses = {"loss_actor": out["loss_actor"], "loss_value": out[self.value_key]}
             else:
                 value_loss = (
-                    self.loss.value_loss
-                    if isinstance(self.loss, TD3Loss)
-                    else self.loss.loss_value
+                    self.loss.value_loss if isinstance(self.loss, TD3Loss) else self.loss.loss_value
                 )
                 losses = {"loss_value": value_loss(batch)[0]}
         total = sum(losses.values())

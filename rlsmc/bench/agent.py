@@ -86,7 +86,9 @@ def make_agent(cfg: DictConfig, fill: int = 700, target_updater=None) -> Agent:
     loss = make_loss(cfg.loss, actor, critic)
     buffer = make_buffer(cfg.buffer, torch.Generator().manual_seed(int(cfg.seed)))
     opt_actor, opt_critic = make_optimizers(cfg.optim, loss)
-    target = make_target_updater(cfg.optim, loss) if target_updater is None else target_updater(loss)
+    target = (
+        make_target_updater(cfg.optim, loss) if target_updater is None else target_updater(loss)
+    )
     td = env.reset()
     while len(buffer) < fill:
         with torch.no_grad(), set_exploration_type(ExplorationType.RANDOM):

@@ -62,7 +62,7 @@ def bench_env(repeats: int, compile: bool = True) -> dict:
         fns, compile_s = {}, {}
         for dtype in ("float64", "float32"):
             fns[f"eager_{dtype}"] = _runner(_loop(dtype, False), batch, steps)
-            if compile:
+            if compile and dtype == "float64":  # the contract's dtype (each compile is minutes)
                 loop = _loop(dtype, True)
                 t0 = time.perf_counter()
                 _runner(loop, batch, 1)()  # the compilation (cached on disk by inductor)

@@ -62,3 +62,25 @@ if __name__ == "__main__":
 
     torch.set_num_threads(1)
     print(json.dumps(bench_update(512, 5, 10), indent=1))
+
+
+def bf16_effect(updates: int = 100) -> dict:
+    """Effect of optim.bf16_autocast on what is learned: the same init, buffer and batches,
+    `updates` updates in fp32 and in bf16; the actor's outputs on the buffer's observations."""
+    agents = {b: make_agent(paper_config([f"optim.bf16_autocast={b}"])) for b in ("false", "true")}
+    obs = agents["false"].buffer[:]["observation"]
+    with torch.no_grad():
+        start = agents["false"].actor.module(obs)
+    losses, outs = {}, {}
+    for name, agent in agents.items():
+        losses[name] = [agent.update()["loss_value"] for _ in range(updates)]
+        with torch.no_grad():
+            outs[name] = agent.actor.module(obs)
+    moved = (outs["false"] - start).norm().item()
+    return {
+        "updates": updates,
+        "actor_change_fp32_norm": moved,
+        "bf16_minus_fp32_over_fp32_change": (outs["true"] - outs["false"]).norm().item() / moved,
+        "critic_loss_last10_fp32": sum(losses["false"][-10:]) / 10,
+        "critic_loss_last10_bf16": sum(losses["true"][-10:]) / 10,
+    }
