@@ -65,6 +65,16 @@ def time_to_result() -> dict:
     }
 
 
+def steady_non_update_share(runs: dict, steps: int, warmup: int) -> float:
+    """The non-update share of a long run, from the short runs' medians: their first `warmup`
+    samples have no update, so per sample: (env + rest) / (env + rest + update per update)."""
+    loop = steps / runs["samples_per_s_wall"]["median"]
+    update = (1 - runs["non_update_share"]["median"]) * loop
+    rest = loop - update  # env (policy, plant, buffer) and logging
+    per_update = update / (steps - warmup + 1)
+    return (rest / steps) / (rest / steps + per_update)
+
+
 def run(repeats: int = 5, quick: bool = False, compile: bool = True, resume: bool = False) -> dict:
     torch.set_num_threads(1)
     t0 = time.perf_counter()
@@ -91,29 +101,35 @@ def run(repeats: int = 5, quick: bool = False, compile: bool = True, resume: boo
         b: max(r[k]["median"] for k in ("compiled_float64", "eager_float64") if k in r)
         for b, r in env["rates"].items()
     }
+    steady = steady_non_update_share(e2e["pipeline"], e2e["env_steps_per_run"], 70)
     figures = {
         "update_paper_speedup_vs_plain": upd_paper["speedup_vs_plain"]["pipeline"]["median"],
         "update_paper_over_matmul": upd_paper["over_gemms"]["pipeline"]["median"],
         "update_small_ratio_vs_plain": upd_small["speedup_vs_plain"]["pipeline"]["median"],
         "env_samples_per_s": env_best,
         "train_speedup_vs_sb3": e2e["pipeline"]["speedup_vs_sb3"]["median"],
-        "non_update_share": e2e["pipeline"]["non_update_share"]["median"],
+        "non_update_share": steady,
     }
     goals = {}
     for key, (op, goal) in GOALS.items():
         head, _, sub = key.partition(".")
         value = figures[head][sub] if sub else figures[head]
         goals[key] = {"measured": value, "goal": f"{op} {goal:g}", "met": _met(value, op, goal)}
-    profiles = {}
+    previous = json.loads((OUT / "results.json").read_text()) if resume else {}
+    profiles = previous.get("profiles", {}) if resume else {}
     unmet = {k for k, g in goals.items() if not g["met"]}
     if unmet & {"update_paper_speedup_vs_plain", "update_paper_over_matmul"}:
-        profiles["update_paper"] = profile_update(512, OUT / "profile_update_512.txt")
+        profiles["update_paper"] = profiles.get("update_paper") or profile_update(
+            512, OUT / "profile_update_512.txt"
+        )
     if "update_small_ratio_vs_plain" in unmet:
-        profiles["update_small"] = profile_update(64, OUT / "profile_update_64.txt")
+        profiles["update_small"] = profiles.get("update_small") or profile_update(
+            64, OUT / "profile_update_64.txt"
+        )
     if unmet & {"env_samples_per_s.1", "env_samples_per_s.4096"}:
-        profiles["env"] = profile_env(OUT / "profile_env.txt")
+        profiles["env"] = profiles.get("env") or profile_env(OUT / "profile_env.txt")
     if unmet & {"train_speedup_vs_sb3", "non_update_share"}:
-        profiles["train"] = profile_train(OUT / "profile_train.txt")
+        profiles["train"] = profiles.get("train") or profile_train(OUT / "profile_train.txt")
     results = {
         **figures,
         "goals": goals,
@@ -121,7 +137,9 @@ def run(repeats: int = 5, quick: bool = False, compile: bool = True, resume: boo
             "update": "configured defaults: fused Adam + foreach soft update, fp32 "
             "(optim.bf16_autocast=false)",
             "env": "float64 (the simulation contract), the faster of eager and env.compile=true",
-            "train": "+exp=paper defaults (env.compile=false), short budget",
+            "train": "+exp=paper defaults (env.compile=false), short budget; "
+            "non_update_share: per sample after the warm-up (steady_non_update_share), "
+            "train.pipeline.non_update_share: the short run's own, warm-up included",
         },
         "update_paper": upd_paper,
         "update_small": upd_small,
@@ -144,6 +162,9 @@ def run(repeats: int = 5, quick: bool = False, compile: bool = True, resume: boo
         "versions": _versions(),
         "bench_wall_s": time.perf_counter() - t0,
     }
+    if resume and previous:  # the figures are the earlier run's: so are its machine and time
+        results["machine"], results["bench_wall_s"] = previous["machine"], previous["bench_wall_s"]
+        results["resumed"] = "goals, README table and derived figures recomputed from it"
     write_json(OUT / "results.json", results)
     write_readme(results)
     return results
