@@ -231,10 +231,12 @@ def table(results: dict) -> str:
         )
     tr = results["train"]
     row("training samples/s vs SB3 DDPG", "train_speedup_vs_sb3", tr["pipeline"]["speedup_vs_sb3"])
+    raw = tr["pipeline"]["non_update_share"]
     row(
-        "non-update share of training wall time",
+        "non-update share of training wall time, per sample after the warm-up (short runs "
+        f"with their warm-up: {raw['median']:.2f} [{raw['min']:.2f}, {raw['max']:.2f}])",
         "non_update_share",
-        tr["pipeline"]["non_update_share"],
+        None,
     )
     per = up["per_update"]
     lines = ["", "| update at batch 70, 512 wide | CPU ms (median) | vs plain |", "|---|---:|---:|"]
