@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup train test test-slow lint format bench results comparison comparison-table
+.PHONY: setup train test test-slow lint format bench bench-all results comparison comparison-table
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -49,6 +49,11 @@ ablations: $(STAMP)
 			$(if $(JOBS),hydra.launcher.n_jobs=$(JOBS)) hydra.sweep.dir=$$dir $(ARGS) || status=1; \
 		$(BIN)/python scripts/report.py $$dir > $$dir.md.tmp && mv $$dir.md.tmp $$dir.md || status=1; \
 	done; exit $$status
+
+# Issue 6's benchmarks (needs the bench extra): docs/bench/results.json and the README table.
+bench-all: $(STAMP)
+	$(BIN)/pip install -q -e '.[dev,bench]'
+	$(BIN)/python scripts/bench.py
 
 # The committed 5-seed results of the paper's experiment and of paper_improved (docs/results/).
 SEEDS ?= 0,1,2,3,4
