@@ -4,6 +4,7 @@ defaults:
   - plant: mass_spring_damper
   - reference: sine
   - smc: default
+  - uncertainty: none
   - env: default
   - actor: smc_head
   - critic: two_branch

@@ -10,6 +10,7 @@ from rlsmc.coupled import CoupledPlants, make_coupled
 from rlsmc.plants import NormalFormPlant, make_plants
 from rlsmc.reference import Reference, make_reference
 from rlsmc.smc import NominalSMC, make_law, make_smc
+from rlsmc.uncertainty import make_uncertainty
 
 
 @dataclasses.dataclass
@@ -27,6 +28,10 @@ def make_physics(cfg: DictConfig) -> Physics:
 
 
 def make_loop(cfg: DictConfig, physics: Physics, law: str = "nominal") -> CoupledPlants:
-    """The coupled plants with the law `law` (rlsmc.smc.LAWS) on the original plant."""
+    """The coupled plants with the law `law` (rlsmc.smc.LAWS) on the original plant, under the
+    `uncertainty` node's models."""
     control_law = make_law(law, cfg.smc, physics.true, physics.model, physics.smc)
-    return make_coupled(cfg.env, physics.true, physics.model, physics.smc, law=control_law)
+    uncertainty = make_uncertainty(cfg.get("uncertainty"), physics.true)
+    return make_coupled(
+        cfg.env, physics.true, physics.model, physics.smc, law=control_law, uncertainty=uncertainty
+    )

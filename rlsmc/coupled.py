@@ -23,6 +23,7 @@ from rlsmc.smc.laws import ControlLaw, resolve_law
 from rlsmc.smc.nominal import NominalSMC
 from rlsmc.smc.oracle import OracleSMC
 from rlsmc.smc.surface import sigma
+from rlsmc.uncertainty import NONE, Uncertainty
 
 ORIGINAL, SIMPLIFIED = 0, 1
 
@@ -50,7 +51,9 @@ class CoupledPlants:
         law: str | ControlLaw = "nominal",
         oracle: OracleSMC | None = None,
         dtype: torch.dtype = torch.float64,
+        uncertainty: Uncertainty = NONE,
     ) -> None:
+        self.uncertainty = uncertainty
         self.control_law = resolve_law(law, model, oracle)
         self.law = self.control_law.name
         self.oracle = oracle if oracle is not None else getattr(self.control_law, "oracle", None)
@@ -78,28 +81,61 @@ class CoupledPlants:
         return Controls(u_hat=u_hat, u1=u1, u=u, u_hat_model=u_hat_model, z_rate=z_rate)
 
     def advance(
-        self, t: Tensor, X: Tensor, u1: Tensor, z: Tensor | None = None
+        self,
+        t: Tensor,
+        X: Tensor,
+        u1: Tensor,
+        z: Tensor | None = None,
+        plants: NormalFormPlant | None = None,
     ) -> tuple[Tensor, Tensor, Tensor | None]:
-        """One sample: (t, X, z) -> (t + ts, X', z'), u1 of shape [B] held throughout."""
+        """One sample: (t, X, z) -> (t + ts, X', z'), u1 of shape [B] held throughout.
+
+        `plants` replaces the stacked (truth, model) pair, e.g. with per-copy randomised truth
+        parameters of shape [B, 2] (rlsmc/env.py); the laws still use the configured plants.
+        The original plant receives sat(u) + d(t), held over the substep like u, and its x_n'
+        gains Δf + δg·G·(sat(u) + d) (rlsmc/uncertainty.py)."""
+        stacked = self._plants if plants is None else plants
+        unc = self.uncertainty
         for j in range(self.substeps):
             tj = t + j * self.h
             c = self.controls(tj, X, u1, z)
-            U = torch.stack([c.u, c.u_hat_model], dim=-1)
+            U = torch.stack([unc.actuate(tj, c.u), c.u_hat_model], dim=-1)
 
             def rhs(tau: Tensor, Z: Tensor, U: Tensor = U) -> Tensor:
-                return self._plants.dynamics(tau.unsqueeze(-1), Z, U)
+                tt = tau.unsqueeze(-1)
+                dZ = stacked.dynamics(tt, Z, U)
+                if not unc.acts_on_dynamics:
+                    return dZ
+                g_u = stacked.g(tt, Z)[..., ORIGINAL] * U[..., ORIGINAL]
+                extra = unc.extra(tau, Z[..., ORIGINAL, :], g_u)
+                pad = torch.zeros_like(dZ)
+                pad[..., ORIGINAL, -1] = extra
+                return dZ + pad
 
             X = self._step(rhs, tj, X, self.h)
             if c.z_rate is not None:
                 z = z + self.h * c.z_rate  # exact: ż is held over the substep
         return t + self.ts, X, z
 
-    def step(self, t: Tensor, X: Tensor, u1: Tensor) -> tuple[Tensor, Tensor]:
+    def step(
+        self, t: Tensor, X: Tensor, u1: Tensor, plants: NormalFormPlant | None = None
+    ) -> tuple[Tensor, Tensor]:
         """Advance one sample of a memoryless law: (t, X) -> (t + ts, X')."""
         if self.control_law.state_dim:
             raise ValueError(f"law={self.law} carries a state z: use advance(t, X, u1, z)")
-        t, X, _ = self.advance(t, X, u1)
+        t, X, _ = self.advance(t, X, u1, plants=plants)
         return t, X
+
+    def randomised(self, params: dict[str, Tensor]) -> NormalFormPlant:
+        """The stacked pair with the truth's `params` (name -> [B]) per copy: shape [B, 2]."""
+        model = self.model.params()
+        return dataclasses.replace(
+            self._plants,
+            **{
+                k: torch.stack([v.to(self.dtype), torch.full_like(v, float(model[k]))], dim=-1)
+                for k, v in params.items()
+            },
+        )
 
     def error(self, X: Tensor) -> Tensor:
         return X[..., ORIGINAL, :] - X[..., SIMPLIFIED, :]
@@ -123,6 +159,7 @@ def make_coupled(
     smc: NominalSMC,
     oracle: OracleSMC | None = None,
     law: ControlLaw | None = None,
+    uncertainty: Uncertainty = NONE,
 ) -> CoupledPlants:
     """The coupled plants under the simulation settings of the `env` node; the law on the
     original plant is `law`, else the oracle if given, else the nominal law."""
@@ -146,4 +183,5 @@ def make_coupled(
         law=law if law is not None else "oracle" if oracle is not None else "nominal",
         oracle=oracle,
         dtype=DTYPES[cfg.dtype],
+        uncertainty=uncertainty,
     )

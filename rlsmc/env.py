@@ -20,6 +20,7 @@ from torchrl.data import Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from rlsmc.coupled import ORIGINAL, SIMPLIFIED, CoupledPlants
+from rlsmc.uncertainty import draw_parameters
 
 FEATURES = ("e", "x", "x_hat", "ref", "t")
 BOUND_ON = ("step", "return")
@@ -38,14 +39,24 @@ def observation_layout(features: Sequence[str], order: int) -> list[str]:
     return names
 
 
-def observe(plants: CoupledPlants, features: Sequence[str], t: Tensor, X: Tensor) -> Tensor:
-    """The observation for state (t [B], X [B, 2, n]) as a float32 tensor [B, obs_dim]."""
+def observe(
+    plants: CoupledPlants,
+    features: Sequence[str],
+    t: Tensor,
+    X: Tensor,
+    generator: torch.Generator | None = None,
+) -> Tensor:
+    """The observation for state (t [B], X [B, 2, n]) as a float32 tensor [B, obs_dim].
+
+    e and x come from the measured x (uncertainty.noise_std, noise drawn from `generator`);
+    x̂, the reference and t are exact."""
+    x = plants.uncertainty.measure(X[..., ORIGINAL, :], generator)
     parts = []
     for feat in features:
         if feat == "e":
-            parts.append(plants.error(X))
+            parts.append(x - X[..., SIMPLIFIED, :])
         elif feat == "x":
-            parts.append(X[..., ORIGINAL, :])
+            parts.append(x)
         elif feat == "x_hat":
             parts.append(X[..., SIMPLIFIED, :])
         elif feat == "ref":
@@ -94,9 +105,18 @@ class CoupledPlantEnv(EnvBase):
             else tuple(torch.tensor(list(b), dtype=plants.dtype) for b in x0_box)
         )
         self.rng = torch.Generator().manual_seed(0)
+        # Per-episode randomisation of the truth (uncertainty.randomise): the draws travel in the
+        # tensordict ("plant_params" [B, k]), so a saved carrier resumes the same episodes.
+        self.ranges = dict(plants.uncertainty.randomise)
         obs_dim = len(observation_layout(self.features, n))
         B = (batch_size,)
+        extra = {}
+        if self.ranges:
+            extra["plant_params"] = Unbounded(
+                shape=(*B, len(self.ranges)), dtype=plants.dtype, device=device
+            )
         self.observation_spec = Composite(
+            **extra,
             observation=Unbounded(shape=(*B, obs_dim), dtype=torch.float32, device=device),
             state=Unbounded(shape=(*B, 2, n), dtype=plants.dtype, device=device),
             time=Unbounded(shape=(*B, 1), dtype=plants.dtype, device=device),
@@ -143,9 +163,17 @@ class CoupledPlantEnv(EnvBase):
             ret = torch.where(keep[:, None], tensordict["episode_return"], ret)
             steps = torch.where(keep[:, None], tensordict["step_count"], steps)
         false = torch.zeros(B, 1, dtype=torch.bool, device=self.device)
+        extra = {}
+        if self.ranges:
+            draws = draw_parameters(self.ranges, B, self.rng, self.plants.dtype)
+            P = torch.stack(list(draws.values()), dim=-1).to(self.device)
+            if mask is not None and tensordict is not None and "plant_params" in tensordict.keys():
+                P = torch.where(~mask.reshape(B, 1), tensordict["plant_params"], P)
+            extra["plant_params"] = P
         return TensorDict(
             {
-                "observation": observe(self.plants, self.features, t, X),
+                **extra,
+                "observation": observe(self.plants, self.features, t, X, self.rng),
                 "state": X,
                 "time": t.unsqueeze(-1),
                 "episode_return": ret,
@@ -163,7 +191,12 @@ class CoupledPlantEnv(EnvBase):
         X, t = tensordict["state"], tensordict["time"].squeeze(-1)
         u1 = tensordict["action"].squeeze(-1).to(self.plants.dtype)
         u1_finite = torch.nan_to_num(u1, nan=0.0, posinf=0.0, neginf=0.0)
-        t_next, X_next = self.plants.step(t, X, u1_finite)
+        extra, stacked = {}, None
+        if self.ranges:
+            P = tensordict["plant_params"]
+            extra["plant_params"] = P
+            stacked = self.plants.randomised(dict(zip(self.ranges, P.unbind(-1), strict=True)))
+        t_next, X_next = self.plants.step(t, X, u1_finite, plants=stacked)
         # Divergence: a non-finite or out-of-bound state or action ends that episode; the stored
         # transition is made finite so nothing non-finite reaches the buffer or the weights.
         bad_state = ~torch.isfinite(X_next).all(-1).all(-1) | (
@@ -186,7 +219,8 @@ class CoupledPlantEnv(EnvBase):
         truncated = (steps.squeeze(-1) >= self.horizon) & ~terminated
         return TensorDict(
             {
-                "observation": observe(self.plants, self.features, t_next, X_next),
+                **extra,
+                "observation": observe(self.plants, self.features, t_next, X_next, self.rng),
                 "state": X_next,
                 "time": t_next.unsqueeze(-1),
                 "episode_return": ret.unsqueeze(-1).float(),

@@ -80,8 +80,10 @@ def rollout(
     }
     rewards = []
     z = plants.initial_law_state(X.shape[0])
+    # Measurement noise (uncertainty.noise_std): the same seeded sequence for every rollout.
+    noise = torch.Generator().manual_seed(0) if plants.uncertainty.noise_std else None
     for k in range(horizon + 1):
-        u1 = policy(observe(plants, features, t, X)).reshape(-1).to(plants.dtype)
+        u1 = policy(observe(plants, features, t, X, noise)).reshape(-1).to(plants.dtype)
         c = plants.controls(t, X, u1, z)
         for name, value in (
             ("t", t),

@@ -204,6 +204,19 @@ TRAIN: Node = {
         "features": list_of(one_of(FEATURES)),
         "divergence_bound": NUM,
     },
+    "uncertainty": {
+        "delta_f": {
+            "amplitude": NUM,
+            "omega": NUM,
+            "linear": optional(NUMS),
+            "cubic": optional(NUMS),
+        },
+        "delta_g": {"amplitude": NUM, "omega": NUM, "tanh": optional(NUMS)},
+        "disturbance": {"constant": NUM, "amplitude": NUM, "omega": NUM},
+        "noise_std": NUM,
+        "saturation": optional(NUM),
+        "randomise": mapping_of(NUMS),
+    },
     "actor": _actor,
     "critic": {"obs_hidden": INTS, "action_hidden": INTS, "joint_hidden": INTS},
     "exploration": {

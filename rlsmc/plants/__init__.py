@@ -9,11 +9,17 @@ from omegaconf import DictConfig, OmegaConf
 from rlsmc.errors import ConfigError, check_keys, construct
 from rlsmc.plants.base import NormalFormPlant, interpolate, stack
 from rlsmc.plants.chain import PolynomialChain
+from rlsmc.plants.duffing import Duffing
 from rlsmc.plants.mass_spring_damper import MassSpringDamper
+from rlsmc.plants.pendulum import InvertedPendulum
+from rlsmc.plants.strict_feedback import StrictFeedback
 
 PLANTS: dict[str, type[NormalFormPlant]] = {
     "mass_spring_damper": MassSpringDamper,
     "polynomial_chain": PolynomialChain,
+    "inverted_pendulum": InvertedPendulum,
+    "duffing": Duffing,
+    "strict_feedback": StrictFeedback,
 }
 
 
@@ -47,6 +53,9 @@ def make_plants(cfg: DictConfig | dict[str, Any]) -> tuple[NormalFormPlant, Norm
 
 __all__ = [
     "PLANTS",
+    "Duffing",
+    "InvertedPendulum",
+    "StrictFeedback",
     "MassSpringDamper",
     "NormalFormPlant",
     "PolynomialChain",
