@@ -1,8 +1,12 @@
-"""The exported deterministic policy: policy.pt (TorchScript, obs [B, d] -> u1 [B, 1]) and
-policy.json (the observation's layout and what the policy was trained on)."""
+"""The exported deterministic policy: policy.pt (TorchScript, obs [B, d] -> u1 [B, 1]),
+policy.onnx (the same graph as ONNX, input "observation", output "u1", dynamic batch; written
+when the `onnx` package is installed: pip install '.[export]') and policy.json (the
+observation's layout and what the policy was trained on)."""
 
 from __future__ import annotations
 
+import importlib.util
+import io
 import json
 import warnings
 from pathlib import Path
@@ -24,7 +28,35 @@ def save_policy(
         scripted = torch.jit.trace(module.eval(), example, check_trace=False)
         with atomic_open(folder / "policy.pt", "wb") as fh:
             torch.jit.save(scripted, fh)
+    meta = {**meta, "onnx": "policy.onnx" if export_onnx(folder, module, example) else None}
     write_json(folder / "policy.json", meta)
+
+
+def onnx_available() -> bool:
+    return importlib.util.find_spec("onnx") is not None
+
+
+def export_onnx(folder: str | Path, module: torch.nn.Module, example: torch.Tensor) -> bool:
+    """policy.onnx from the module (TorchScript-based exporter: no onnxscript needed, but the
+    `onnx` package is); False when `onnx` is not installed."""
+    if not onnx_available():
+        return False
+    buf = io.BytesIO()
+    with warnings.catch_warnings():  # the TorchScript-based exporter is deprecated upstream
+        warnings.simplefilter("ignore", DeprecationWarning)
+        torch.onnx.export(
+            module.eval(),
+            (example,),
+            buf,
+            dynamo=False,
+            input_names=["observation"],
+            output_names=["u1"],
+            dynamic_axes={"observation": {0: "batch"}, "u1": {0: "batch"}},
+            opset_version=17,
+        )
+    with atomic_open(Path(folder) / "policy.onnx", "wb") as fh:
+        fh.write(buf.getvalue())
+    return True
 
 
 def load_policy(

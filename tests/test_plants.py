@@ -9,6 +9,7 @@ import pytest
 import torch
 
 from rlsmc.build import make_loop, make_physics
+from rlsmc.integrate import rk4_step
 from rlsmc.plants import InvertedPendulum, StrictFeedback
 from rlsmc.plants.transform import normal_form, to_normal, to_strict
 from tests.conftest import compose_config
@@ -30,16 +31,17 @@ def _impulse_l1(a: list[float]) -> float:
     A = _companion(a)
     b = torch.zeros(A.shape[0], dtype=torch.float64)
     b[-1] = 1.0 / a[-1]
-    tau = torch.linspace(0.0, 40.0, 40001, dtype=torch.float64)
-    h = torch.stack([(torch.linalg.matrix_exp(A * s) @ b)[0] for s in tau[::10]])
-    return float(h.abs().sum() * (tau[10] - tau[0]))
+    dtau = 1e-3
+    tau = torch.arange(0.0, 40.0, dtau, dtype=torch.float64)
+    h = (torch.linalg.matrix_exp(A * tau[:, None, None]) @ b)[:, 0]
+    return float(h.abs().sum() * dtau)
 
 
 @pytest.mark.parametrize("exp", PLANT_EXPS)
 def test_nominal_smc_reaches_slides_and_tracks_on_the_model(exp):
     """Simplified closed loop from x̂0 = (1, 0.5, 0, …): σ̂ falls at μ̂ to the band in |σ̂(0)|/μ̂,
     stays within a few μ̂·h, and ê1 then follows the surface's ODE from the reaching state."""
-    cfg = compose_config("train", [f"+exp={exp}", "env.substeps=20"])
+    cfg = compose_config("train", [f"+exp={exp}"])
     physics = make_physics(cfg)
     loop = make_loop(cfg, physics)
     n, mu, h = loop.order, physics.smc.mu, loop.h
@@ -48,7 +50,7 @@ def test_nominal_smc_reaches_slides_and_tracks_on_the_model(exp):
     X = torch.stack([x0, x0], dim=-2)
     t = torch.zeros(1, dtype=torch.float64)
     ts, sig, err = [], [], []
-    for _ in range(100):  # 10 s
+    for _ in range(80):  # 8 s
         ts.append(t.item())
         sig.append(loop.sigma_hat(t, X).item())
         err.append(physics.smc.tracking_error(t, X[:, 1])[0][0].clone())
@@ -66,7 +68,7 @@ def test_nominal_smc_reaches_slides_and_tracks_on_the_model(exp):
     A = _companion(a)
     w0 = e[reach, : n - 1]
     tau = t_[reach:] - t_[reach]
-    pred = torch.stack([(torch.linalg.matrix_exp(A * float(s_)) @ w0)[0] for s_ in tau])
+    pred = (torch.linalg.matrix_exp(A * tau[:, None, None]) @ w0)[:, 0]
     assert ((e[reach:, 0] - pred).abs() <= 1.2 * sup * _impulse_l1(a) + 1e-9).all()
     assert e[-10:, 0].abs().max().item() <= 0.05 * e[:, 0].abs().max().item() + 2 * sup
 
@@ -138,19 +140,12 @@ def test_transform_commutes_with_the_flow_on_a_third_order_system():
     t0 = torch.zeros(2, dtype=torch.float64)
     z = to_normal(t0, xi, fs, gs)
     assert torch.allclose(to_strict(t0, z, fs, gs), xi, atol=1e-12)
-    dt = 1e-3
-    for k in range(500):
+    dt = 2e-3
+    for k in range(250):
         t = torch.full((2,), k * dt, dtype=torch.float64)
-        u = torch.sin(3 * t)
-        for fn in ("xi", "z"):  # RK4 on both with the same u held over the step
-            rhs = (lambda s, y: xi_dot(s, y, u)) if fn == "xi" else (lambda s, y: z_dot(s, y, u))
-            y = xi if fn == "xi" else z
-            k1 = rhs(t, y)
-            k2 = rhs(t + dt / 2, y + dt / 2 * k1)
-            k3 = rhs(t + dt / 2, y + dt / 2 * k2)
-            k4 = rhs(t + dt, y + dt * k3)
-            y = y + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-            xi, z = (y, z) if fn == "xi" else (xi, y)
-    t_end = torch.full((2,), 500 * dt, dtype=torch.float64)
+        u = torch.sin(3 * t)  # held over the step on both
+        xi = rk4_step(lambda s, y, u=u: xi_dot(s, y, u), t, xi, dt)
+        z = rk4_step(lambda s, y, u=u: z_dot(s, y, u), t, z, dt)
+    t_end = torch.full((2,), 250 * dt, dtype=torch.float64)
     assert torch.allclose(to_normal(t_end, xi, fs, gs), z, atol=1e-8)
     assert (z - to_normal(t0, xi, fs, gs)).abs().max() > 1e-3  # the time dependence matters

@@ -30,6 +30,10 @@ class NormalFormPlant:
     def g(self, t: Tensor, x: Tensor) -> Tensor:
         raise NotImplementedError
 
+    def f_and_g(self, t: Tensor, x: Tensor) -> tuple[Tensor, Tensor]:
+        """(f, g) together: plants that share work between them override it."""
+        return self.f(t, x), self.g(t, x)
+
     def dynamics(self, t: Tensor, x: Tensor, u: Tensor) -> Tensor:
         """dx/dt for the normal form with input `u` (shape x.shape[:-1])."""
         xn_dot = self.f(t, x) + self.g(t, x) * u

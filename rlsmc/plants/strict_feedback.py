@@ -55,8 +55,11 @@ class StrictFeedback(NormalFormPlant):
     def g(self, t: Tensor, x: Tensor) -> Tensor:
         return normal_form(t, x, *self.strict_fields)[1]
 
+    def f_and_g(self, t: Tensor, x: Tensor) -> tuple[Tensor, Tensor]:
+        return normal_form(t, x, *self.strict_fields)  # one chain for both
+
     def dynamics(self, t: Tensor, x: Tensor, u: Tensor) -> Tensor:
-        f, g = normal_form(t, x, *self.strict_fields)  # one chain for both
+        f, g = self.f_and_g(t, x)
         return torch.cat([x[..., 1:], (f + g * u).unsqueeze(-1)], dim=-1)
 
     def to_normal(self, t, xi: Tensor) -> Tensor:

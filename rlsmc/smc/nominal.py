@@ -46,8 +46,9 @@ class NominalSMC:
         e_hat, y_n = self.tracking_error(t, x)
         a = self.a.to(x.dtype)
         a_n = a[-1]
-        drift = (a[:-1] * e_hat[..., 1:]).sum(-1) + a_n * (self.model.f(t, x) - y_n)
-        return drift, sigma(a, e_hat), a_n * self.model.g(t, x)
+        f, g = self.model.f_and_g(t, x)
+        drift = (a[:-1] * e_hat[..., 1:]).sum(-1) + a_n * (f - y_n)
+        return drift, sigma(a, e_hat), a_n * g
 
     def control(self, t: Tensor, x: Tensor) -> Tensor:
         """û(t, x) for states x of shape [..., n] (either plant)."""

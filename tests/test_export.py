@@ -1,0 +1,88 @@
+"""The exported policy: ONNX parity with the module and TorchScript (onnxruntime, ≤ 1e-5), and
+the standalone numpy example reproducing the pipeline's own evaluation."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from rlsmc.agent.networks import SMCActor
+from rlsmc.policy_io import export_onnx
+
+from .conftest import ROOT
+
+ort = pytest.importorskip("onnxruntime")
+FEATURES = ["e", "x", "x_hat", "ref", "t"]
+
+
+def _observations(count: int, dim: int) -> np.ndarray:
+    obs = np.random.default_rng(0).normal(scale=2.0, size=(count, dim)).astype(np.float32)
+    obs[:4, :2] = 0.0  # σ = 0 exactly: sign 0
+    return obs
+
+
+def test_onnx_matches_the_module_on_both_sides_of_the_surface(tmp_path):
+    torch.manual_seed(0)
+    # obs = (e1, e2, x1, x2, xh1, xh2, y, y', y'', t): e at columns 0, 1; surface [1, 2]
+    actor = SMCActor(10, [0, 1], [1.0, 2.0], [32, 32], 8, "tanh", 3.0).eval()
+    assert export_onnx(tmp_path, actor, torch.zeros(2, 10))
+    session = ort.InferenceSession(str(tmp_path / "policy.onnx"))
+    obs = _observations(512, 10)
+    sigma = obs[:, 0] + 2.0 * obs[:, 1]
+    assert (sigma > 0).sum() > 100 and (sigma < 0).sum() > 100 and (sigma == 0).sum() == 4
+    got = session.run(None, {"observation": obs})[0]
+    want = actor(torch.from_numpy(obs)).detach().numpy()
+    assert got.shape == (512, 1)
+    assert np.abs(got - want).max() <= 1e-5
+    # the SMC head matters: −μ sign σ jumps across σ = 0, and ONNX reproduces the jump
+    head = actor.head(actor.trunk(torch.from_numpy(obs)), torch.zeros(512, 1)).detach().numpy()
+    assert np.abs(want - head)[sigma != 0].min() > 0
+
+
+def _script(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, *args], cwd=ROOT, capture_output=True, text=True, timeout=300
+    )
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("export") / "run"
+    proc = _script(
+        str(ROOT / "scripts" / "train.py"),
+        "+exp=smoke",
+        "env.features=[e,x,x_hat,ref,t]",
+        f"hydra.run.dir={out}",
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return out
+
+
+def test_training_writes_onnx_next_to_torchscript(run_dir):
+    meta = json.loads((run_dir / "policy.json").read_text())
+    assert meta["onnx"] == "policy.onnx" and meta["features"] == FEATURES
+    session = ort.InferenceSession(str(run_dir / "policy.onnx"))
+    scripted = torch.jit.load(str(run_dir / "policy.pt"))
+    obs = _observations(256, meta["obs_dim"])
+    got = session.run(None, {"observation": obs})[0]
+    want = scripted(torch.from_numpy(obs)).detach().numpy()
+    assert np.abs(got - want).max() <= 1e-5
+
+
+@pytest.mark.parametrize("backend", ["onnx", "torchscript"])
+def test_standalone_example_reproduces_the_pipelines_evaluation(run_dir, backend):
+    """The numpy loop (no torchrl, no rlsmc) gives the RMS e the pipeline measured from env.x0."""
+    example = ROOT / "examples" / "run_exported_policy.py"
+    proc = _script("-I", str(example), str(run_dir), "--backend", backend, "--json")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    got = json.loads(proc.stdout)
+    want = json.loads((run_dir / "metrics.json").read_text())["final"]["train_start"]
+    assert got["horizon"] == want["horizon"]
+    np.testing.assert_allclose(got["rms_e"], want["rms_e"], rtol=1e-5, atol=1e-9)
+    assert want["rms_e"][0] > 0  # the plant mismatch leaves an error to compare
