@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup train test test-slow lint format bench results comparison
+.PHONY: setup train test test-slow lint format bench results comparison plants
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -43,3 +43,16 @@ results: $(STAMP)
 
 comparison: $(STAMP)
 	PY=$(BIN)/python scripts/comparison.sh $(ARGS)
+
+# The plant library (docs/plants.md): every plant experiment over PLANT_SEEDS and its
+# nominal-only evaluation into docs/results/plants/<plant>/, then the table (README.md there).
+PLANT_EXPS ?= inverted_pendulum duffing chain3 strict_feedback
+PLANT_SEEDS ?= 0,1,2
+plants: $(STAMP)
+	for p in $(PLANT_EXPS); do \
+		$(BIN)/python scripts/train.py -m +exp=$$p seed=$(PLANT_SEEDS) \
+			hydra.sweep.dir=docs/results/plants/$$p 'hydra.sweep.subdir=seed_$${seed}' || exit 1; \
+		$(BIN)/python scripts/evaluate.py +exp=$$p controller=nominal \
+			hydra.run.dir=docs/results/plants/$$p/nominal || exit 1; \
+	done
+	$(BIN)/python scripts/plants_table.py docs/results/plants

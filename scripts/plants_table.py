@@ -1,0 +1,8 @@
+"""The plant table of `make plants`: python scripts/plants_table.py docs/results/plants"""
+
+import sys
+
+from rlsmc.plants_table import main
+
+if __name__ == "__main__":
+    sys.exit(main())
