@@ -183,3 +183,15 @@ def test_bad_uncertainty_values_are_one_line_config_errors(override, message):
     with pytest.raises(ConfigError, match=message) as err:
         make_uncertainty(cfg.uncertainty, physics.true)
     assert "\n" not in str(err.value) and "uncertainty." in str(err.value)
+
+
+def test_training_runs_under_every_uncertainty_model(make_cfg):
+    """Every preset composes, validates and trains end to end (tiny budget); the randomised
+    parameters travel with the carrier, so the final metrics are finite."""
+    from rlsmc.train import train
+
+    from .test_train import TINY
+
+    for preset in ("randomise", "noise", "saturation", "disturbance", "time_varying"):
+        metrics = train(make_cfg("+exp=smoke", f"uncertainty={preset}", *TINY))
+        assert all(math.isfinite(v) for v in metrics["final"]["train_start"]["rms_e"]), preset
