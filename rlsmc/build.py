@@ -10,6 +10,7 @@ from rlsmc.coupled import CoupledPlants, make_coupled
 from rlsmc.plants import NormalFormPlant, make_plants
 from rlsmc.reference import Reference, make_reference
 from rlsmc.smc import NominalSMC, make_law, make_smc
+from rlsmc.uncertainty import make_uncertainty
 
 
 @dataclasses.dataclass
@@ -29,10 +30,17 @@ def make_physics(cfg: DictConfig) -> Physics:
 def make_loop(
     cfg: DictConfig, physics: Physics, law: str = "nominal", compile: bool | None = None
 ) -> CoupledPlants:
-    """The coupled plants with the law `law` (rlsmc.smc.LAWS) on the original plant;
-    `compile` overrides env.compile (train's evaluation rollouts stay eager: one compilation
-    per batch size)."""
+    """The coupled plants with the law `law` (rlsmc.smc.LAWS) on the original plant, under the
+    `uncertainty` node's models; `compile` overrides env.compile (train's evaluation rollouts
+    stay eager: one compilation per batch size)."""
     control_law = make_law(law, cfg.smc, physics.true, physics.model, physics.smc)
+    uncertainty = make_uncertainty(cfg.get("uncertainty"), physics.true)
     return make_coupled(
-        cfg.env, physics.true, physics.model, physics.smc, law=control_law, compile=compile
+        cfg.env,
+        physics.true,
+        physics.model,
+        physics.smc,
+        law=control_law,
+        compile=compile,
+        uncertainty=uncertainty,
     )
