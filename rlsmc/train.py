@@ -273,7 +273,7 @@ def train(cfg: DictConfig) -> dict:
         "diverged_episodes": counters.diverged_episodes,
         "episode_returns": counters.returns,
         "wall_time_s": counters.wall_time_s,
-        "process_time_s": time.perf_counter() - t_start,
+        "process_wall_s": time.perf_counter() - t_start,  # this call: setup, loop, final eval
         "time_split_s": times,
         "loop_time_s": loop_s,  # this process's training loop (a resumed run: since resuming)
         "seed": int(cfg.seed),
