@@ -85,4 +85,4 @@ plants: $(STAMP)
 		$(BIN)/python scripts/evaluate.py +exp=$$p controller=nominal \
 			hydra.run.dir=docs/results/plants/$$p/nominal || exit 1; \
 	done
-	$(BIN)/python scripts/plants_table.py docs/results/plants
+	$(BIN)/python scripts/plants_table.py docs/results/plants --into README.md:plants

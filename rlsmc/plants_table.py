@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 
 from rlsmc.io import atomic_open
+from rlsmc.report import replace_between_markers
 
 STARTS = ("train_start", "generalisation")
 
@@ -22,8 +23,9 @@ def _fmt(values: list[float]) -> str:
     if not values:
         return "—"
     mean = statistics.fmean(values)
-    std = statistics.stdev(values) if len(values) > 1 else float("nan")
-    return f"{mean:.3g} ± {std:.2g}"
+    if len(values) == 1:
+        return f"{mean:.3g}"
+    return f"{mean:.3g} ± {statistics.stdev(values):.2g}"
 
 
 def plant_rows(root: Path) -> list[dict]:
@@ -68,16 +70,34 @@ def table(rows: list[dict]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
+    into = None
+    if len(args) == 3 and args[1] == "--into":
+        args, into = args[:1], args[2]
     if len(args) != 1 or not Path(args[0]).is_dir():
-        print("usage: scripts/plants_table.py <results dir>", file=sys.stderr)
+        print("usage: scripts/plants_table.py <results dir> [--into FILE:MARKER]", file=sys.stderr)
         return 2
     root = Path(args[0])
+    rows = table(plant_rows(root))
+    target = None
+    if into is not None:
+        file, _, marker = into.rpartition(":")
+        target = Path(file)
+        try:
+            if not file or not marker or not target.is_file():
+                raise ValueError("must be FILE:MARKER with an existing FILE")
+            replace_between_markers(target.read_text(), marker, "")
+        except ValueError as err:
+            print(f"rlsmc: error: --into {into!r}: {err}", file=sys.stderr)
+            return 2
     text = (
         "# Plants: nominal-only vs learned (`make plants`)\n\n"
         "RMS e1 over the episode; learned: mean ± sample std over the seeds "
-        "(docs/plants.md).\n\n" + table(plant_rows(root))
+        "(docs/plants.md).\n\n" + rows
     )
     with atomic_open(root / "README.md") as fh:
         fh.write(text)
+    if target is not None:
+        with atomic_open(target) as fh:
+            fh.write(replace_between_markers(target.read_text(), marker, rows.rstrip("\n")))
     sys.stdout.write(text)
     return 0

@@ -30,3 +30,21 @@ def test_table_has_nominal_and_learned_mean_and_sample_std(tmp_path, capsys):
 
 def test_bad_arguments_exit_2(tmp_path):
     assert main([str(tmp_path / "missing")]) == 2
+
+
+def test_table_into_a_file_between_markers(tmp_path):
+    final = {"train_start": {"rms_e": [0.1, 9.0]}, "generalisation": {"rms_e": [0.2, 9.0]}}
+    _write(tmp_path / "runs" / "duffing" / "seed_0" / "metrics.json", {"final": final})
+    readme = tmp_path / "README.md"
+    readme.write_text("a\n<!-- plants:start -->\nold\n<!-- plants:end -->\nb\n")
+    assert main([str(tmp_path / "runs"), "--into", f"{readme}:plants"]) == 0
+    lines = readme.read_text().splitlines()
+    assert lines[:2] == ["a", "<!-- plants:start -->"] and lines[-2:] == [
+        "<!-- plants:end -->",
+        "b",
+    ]
+    assert "old" not in lines
+    assert lines[4] == "| `duffing` | 1 | — | 0.1 | — | 0.2 | — |"
+    readme.write_text("no markers\n")
+    assert main([str(tmp_path / "runs"), "--into", f"{readme}:plants"]) == 2
+    assert readme.read_text() == "no markers\n"
