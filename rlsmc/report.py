@@ -68,13 +68,15 @@ class Failure:
 
 
 def job_dirs(paths: Sequence[Path]) -> list[Path]:
-    """Every Hydra job dir at or below the given paths, in sorted order."""
-    found: set[Path] = set()
+    """Every Hydra job dir at or below the given paths: the paths in the order given, the job
+    dirs below each one sorted (so the tables list configurations in the order asked for)."""
+    found: dict[Path, None] = {}
     for path in paths:
+        below = {p.parent for p in path.rglob(".hydra") if p.is_dir()}
         if (path / ".hydra").is_dir():
-            found.add(path)
-        found |= {p.parent for p in path.rglob(".hydra") if p.is_dir()}
-    return sorted(found)
+            below.add(path)
+        found |= dict.fromkeys(sorted(below))
+    return list(found)
 
 
 def _override_key(override: str) -> str:
@@ -196,8 +198,9 @@ def summarise(runs: Sequence[Run], columns: Sequence[str] | None = None) -> list
             present = [float(v) for v in values if v is not None and math.isfinite(float(v))]
             mean, std = mean_std(present) if present else (math.nan, math.nan)
             stats[col] = {"mean": mean, "std": std, "n": len(present)}
-            if col == "episodes_to_threshold":
-                stats[col] |= {"reached": len(present), "of": len(members)}
+            trained = [r for r in members if r.script == "train"]
+            if col == "episodes_to_threshold" and trained:
+                stats[col] |= {"reached": len(present), "of": len(trained)}
         out.append(Summary(config, members, stats))
     return out
 
@@ -207,7 +210,7 @@ def _fmt(x: float | None) -> str:
 
 
 def _cell(col: str, s: dict) -> str:
-    if col == "episodes_to_threshold":
+    if col == "episodes_to_threshold" and "reached" in s:
         return f"{_fmt(s['mean'])} ({s['reached']}/{s['of']})"
     if s["n"] == 0:
         return "—"

@@ -221,3 +221,18 @@ def test_bad_columns_or_target_is_one_line_error(sweep, tmp_path, capsys, args, 
     assert err.startswith("rlsmc: error: ") and message in err and err.count("\n") == 1
     assert readme.read_text() == "no markers\n"
     assert not (sweep / "report.md").exists()
+
+
+def test_configurations_in_the_order_of_the_paths_given(sweep, capsys):
+    """model_based before ddpg when asked so; an evaluation has no episodes to threshold."""
+    assert main([str(sweep / "model_based"), str(sweep / "ddpg"), "--out", str(sweep)]) == 0
+    rows = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("| evaluate")]
+    table = (sweep / "report.md").read_text().split("## Per run")[0]
+    configs = [ln.split(" | ")[0][2:] for ln in table.splitlines() if ln.startswith("| ")][1:]
+    assert configs == [
+        "evaluate: +exp=paper controller=nominal",
+        "evaluate: +exp=paper controller=oracle",
+        "train: +exp=paper",
+        "train: +exp=paper actor=mlp",
+    ]
+    assert rows and all("(0/" not in r for r in rows)

@@ -1,0 +1,4 @@
+- +exp=paper
+- actor=mlp
+- seed=0
+- trainer.progress=False

@@ -1,0 +1,4 @@
+- +exp=paper
+- actor=mlp
+- seed=1
+- trainer.progress=False

@@ -1,0 +1,4 @@
+- +exp=paper
+- actor=mlp
+- seed=2
+- trainer.progress=False

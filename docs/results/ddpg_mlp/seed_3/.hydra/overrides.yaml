@@ -1,0 +1,4 @@
+- +exp=paper
+- actor=mlp
+- seed=3
+- trainer.progress=False

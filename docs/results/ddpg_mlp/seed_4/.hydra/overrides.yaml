@@ -1,0 +1,4 @@
+- +exp=paper
+- actor=mlp
+- seed=4
+- trainer.progress=False

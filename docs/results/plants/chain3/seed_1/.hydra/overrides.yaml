@@ -1,0 +1,2 @@
+- +exp=chain3
+- seed=1

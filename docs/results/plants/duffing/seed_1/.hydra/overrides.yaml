@@ -1,0 +1,2 @@
+- +exp=duffing
+- seed=1

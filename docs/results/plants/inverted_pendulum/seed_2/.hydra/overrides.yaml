@@ -1,0 +1,2 @@
+- +exp=inverted_pendulum
+- seed=2

@@ -1,0 +1,2 @@
+- +exp=strict_feedback
+- seed=0

@@ -1,0 +1,4 @@
+- +exp=paper
+- loss=td3
+- seed=3
+- trainer.progress=False

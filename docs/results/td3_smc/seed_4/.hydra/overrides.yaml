@@ -1,0 +1,4 @@
+- +exp=paper
+- loss=td3
+- seed=4
+- trainer.progress=False
