@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 from rlsmc.io import atomic_open
-from rlsmc.report import replace_between_markers
+from rlsmc.report import parse_into, write_between_markers
 
 STARTS = ("train_start", "generalisation")
 
@@ -80,12 +80,8 @@ def main(argv: list[str] | None = None) -> int:
     rows = table(plant_rows(root))
     target = None
     if into is not None:
-        file, _, marker = into.rpartition(":")
-        target = Path(file)
         try:
-            if not file or not marker or not target.is_file():
-                raise ValueError("must be FILE:MARKER with an existing FILE")
-            replace_between_markers(target.read_text(), marker, "")
+            target = parse_into(into)
         except ValueError as err:
             print(f"rlsmc: error: --into {into!r}: {err}", file=sys.stderr)
             return 2
@@ -97,7 +93,6 @@ def main(argv: list[str] | None = None) -> int:
     with atomic_open(root / "README.md") as fh:
         fh.write(text)
     if target is not None:
-        with atomic_open(target) as fh:
-            fh.write(replace_between_markers(target.read_text(), marker, rows.rstrip("\n")))
+        write_between_markers(*target, rows.rstrip("\n"))
     sys.stdout.write(text)
     return 0

@@ -300,11 +300,33 @@ def replace_between_markers(text: str, marker: str, table: str) -> str:
     return text[: i + len(start)] + "\n" + table + "\n" + text[j:]
 
 
+def parse_into(spec: str) -> tuple[Path, str]:
+    """FILE:MARKER of an `--into` option: an existing FILE holding the marker pair; ValueError
+    naming what is wrong otherwise."""
+    file, _, marker = spec.rpartition(":")
+    target = Path(file)
+    if not file or not marker or not target.is_file():
+        raise ValueError("must be FILE:MARKER with an existing FILE")
+    replace_between_markers(target.read_text(), marker, "")
+    return target, marker
+
+
+def write_between_markers(target: Path, marker: str, table: str) -> None:
+    """Put `table` between the marker pair in `target`, atomically."""
+    text = replace_between_markers(target.read_text(), marker, table)
+    with atomic_open(target) as fh:
+        fh.write(text)
+
+
 def report(
-    paths: Sequence[Path], out: Path | None = None, columns: Sequence[str] | None = None
+    paths: Sequence[Path],
+    out: Path | None = None,
+    columns: Sequence[str] | None = None,
+    into: tuple[Path, str] | None = None,
 ) -> dict[str, Path]:
     """Write report.md, report.csv (per configuration) and runs.csv (per run) into `out`
-    (default: the one given dir, else the inputs' common parent); returns their paths."""
+    (default: the one given dir, else the inputs' common parent), and the per-configuration
+    table into `into` = (file, marker) if given; returns the paths of the three."""
     runs, failures, root = collect(paths)
     summaries = summarise(runs, columns)
     folder = out or (paths[0] if len(paths) == 1 else root)
@@ -318,6 +340,8 @@ def report(
         with atomic_open(Path(folder) / name) as fh:
             fh.write(text)
         written[name] = Path(folder) / name
+    if into is not None:
+        write_between_markers(*into, configuration_table(summaries, _columns(runs, columns)))
     return written
 
 
@@ -358,21 +382,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         known = metric in RUN_METRICS if not start else metric in ("rms_e1", *START_METRICS)
         if not known:
             return _error(f"--columns: {col!r} is not <metric>/<start> or a run metric")
-    target = None
+    into = None
     if ns.into:
-        file, _, marker = ns.into.rpartition(":")
-        target = Path(file)
-        if not file or not marker or not target.is_file():
-            return _error(f"--into {ns.into!r}: must be FILE:MARKER with an existing FILE")
         try:
-            replace_between_markers(target.read_text(), marker, "")
+            into = parse_into(ns.into)
         except ValueError as err:
             return _error(f"--into {ns.into!r}: {err}")
-    written = report(ns.paths, ns.out, columns)
-    if target is not None:
-        runs, _, _ = collect(ns.paths)
-        table = configuration_table(summarise(runs, columns), _columns(runs, columns))
-        with atomic_open(target) as fh:
-            fh.write(replace_between_markers(target.read_text(), marker, table))
+    written = report(ns.paths, ns.out, columns, into)
     sys.stdout.write(written["report.md"].read_text())
     return 0
