@@ -13,6 +13,7 @@ from pathlib import Path
 
 import torch
 
+from rlsmc.env import observation_layout
 from rlsmc.errors import ConfigError
 from rlsmc.io import atomic_open, write_json
 
@@ -80,3 +81,23 @@ def load_policy(
         seen = meta.get("features")
         raise ConfigError(f"env.features={list(features)}: the policy in {run_dir} observes {seen}")
     return module, meta
+
+
+def export_run_policy(out: Path, actor, env, cfg, order: int) -> None:
+    """A trained run's deterministic actor into `out` (save_policy), with the observation layout
+    and what it was trained on in policy.json; the actor stays on cfg.device."""
+    obs_dim = env.observation_spec["observation"].shape[-1]
+    example = torch.zeros(2, obs_dim)
+    module = actor.module.to("cpu")
+    meta = {
+        "features": list(cfg.env.features),
+        "observation": observation_layout(list(cfg.env.features), order),
+        "obs_dim": obs_dim,
+        "output": "u1",
+        "actor": cfg.actor.name,
+        "surface": [float(a) for a in cfg.smc.surface],
+        "ts": float(cfg.env.ts),
+        "forward": "forward(obs: Tensor[B, obs_dim] float32) -> Tensor[B, 1] (u1)",
+    }
+    save_policy(out, module, example, meta)
+    actor.module.to(cfg.device)

@@ -20,20 +20,16 @@ from tensordict import TensorDictBase
 from torchrl.envs import InitTracker, TransformedEnv
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from rlsmc.agent.builders import (
-    make_actor,
-    make_buffer,
-    make_critic,
-    make_exploration,
-    make_loss,
-    make_optimizers,
-    make_target_updater,
-    update_schedule,
-)
-from rlsmc.agent.update import Updater
+from rlsmc.agent.build import STORED_KEYS, build_agent
 from rlsmc.build import make_loop, make_physics
-from rlsmc.checkpoint import load_checkpoint, save_checkpoint
-from rlsmc.env import make_env, observation_layout
+from rlsmc.checkpoint import (
+    check_resumable,
+    load_checkpoint,
+    restore_training,
+    save_checkpoint,
+    training_state,
+)
+from rlsmc.env import make_env
 from rlsmc.errors import ConfigError
 from rlsmc.evaluate import (
     Controller,
@@ -44,25 +40,14 @@ from rlsmc.evaluate import (
     zero_policy,
 )
 from rlsmc.figures import write_figures
+from rlsmc.hparams import hparam_metrics, run_hparams
 from rlsmc.io import write_json
 from rlsmc.logger import Logger
 from rlsmc.machine import machine_info
 from rlsmc.plots import closed_loop_figure, returns_figure
-from rlsmc.policy_io import save_policy
+from rlsmc.policy_io import export_run_policy
 from rlsmc.provenance import job_overrides
 from rlsmc.schema import validate_config
-
-STORED_KEYS = (
-    "observation",
-    "action",
-    ("next", "observation"),
-    ("next", "reward"),
-    ("next", "done"),
-    ("next", "terminated"),
-    ("next", "truncated"),
-)
-# Settings that may differ between a run and its resumption.
-RESUMABLE_DIFFS = ("trainer.resume", "trainer.progress", "paths.output_dir", "logger")
 
 
 @dataclasses.dataclass
@@ -85,7 +70,7 @@ def train(cfg: DictConfig) -> dict:
     validate_config(cfg)
     resume = load_checkpoint(cfg.trainer.resume) if cfg.trainer.resume else None
     if resume is not None:
-        _check_resumable(resume["config"], cfg)
+        check_resumable(resume["config"], cfg)
     _check_trainer(cfg.trainer, cfg.buffer)
     keep_best = cfg.trainer.keep == "best"
     make_tolerances(cfg.eval)  # a bad tolerance fails before training, not at its end
@@ -98,15 +83,8 @@ def train(cfg: DictConfig) -> dict:
     env_loop = make_loop(cfg, physics) if cfg.env.compile else loop
     env = TransformedEnv(make_env(cfg.env, env_loop, device=device), InitTracker())
     env.set_seed(int(cfg.seed))
-    surface = physics.smc.a.tolist()
-    actor = make_actor(cfg.actor, env, surface, list(cfg.env.features)).to(device)
-    critic = make_critic(cfg.critic, env).to(device)
-    explore = make_exploration(cfg.exploration, actor, env).to(device)
-    loss = make_loss(cfg.loss, actor, critic)
-    generator = torch.Generator().manual_seed(int(cfg.seed))
-    buffer = make_buffer(cfg.buffer, generator)
-    opt_actor, opt_critic = make_optimizers(cfg.optim, loss)
-    target_updater = make_target_updater(cfg.optim, loss)
+    agent = build_agent(cfg, env, physics, device)
+    actor, explore, buffer = agent.actor, agent.explore, agent.buffer
     eval_starts = _eval_starts(cfg, loop.order)
 
     out = Path(cfg.trainer.resume) if resume is not None else Path(cfg.paths.output_dir)
@@ -114,9 +92,7 @@ def train(cfg: DictConfig) -> dict:
     best: dict[str, dict] = {}  # the actor weights that scored counters.best_rms_e1
     td = env.reset()
     if resume is not None:
-        td = _restore(
-            resume, loss, opt_actor, opt_critic, buffer, explore, env, generator, counters
-        )
+        td = restore_training(resume, agent, env, counters)
         best.update(resume["best"])
     logger = Logger(cfg.logger, out, purge_step=counters.env_steps if resume else None)
     if resume is None:
@@ -145,18 +121,9 @@ def train(cfg: DictConfig) -> dict:
     nominal_trajs = rollout_starts(
         loop, zero_policy, eval_starts, cfg.eval.xhat0, int(cfg.eval.horizon), cfg.env
     )
-    updater = Updater(
-        loss,
-        opt_actor,
-        opt_critic,
-        target_updater,
-        *update_schedule(cfg.loss),
-        cfg.optim.grad_clip,
-        bool(cfg.optim.bf16_autocast),
-    )
 
     def update() -> dict[str, float]:
-        result = updater(buffer.sample().to(device), counters.updates)
+        result = agent.updater(buffer.sample().to(device), counters.updates)
         if result is None:
             counters.skipped_updates += 1
             return {}
@@ -164,25 +131,7 @@ def train(cfg: DictConfig) -> dict:
         return result
 
     def checkpoint(carrier: TensorDictBase) -> None:
-        state = {
-            "config": _flat(cfg),
-            "loss": loss.state_dict(),
-            "opt_actor": opt_actor.state_dict(),
-            "opt_critic": opt_critic.state_dict(),
-            "buffer": _buffer_state(buffer),
-            "explore": explore.state_dict(),
-            "carrier": carrier.cpu().clone(),
-            "counters": dataclasses.asdict(counters),
-            "best": best,
-            "rng": {
-                "torch": torch.get_rng_state(),
-                "numpy": np.random.get_state(),
-                "python": random.getstate(),
-                "buffer": generator.get_state(),
-                "env": env.base_env.rng.get_state(),
-            },
-        }
-        save_checkpoint(out, state)
+        save_checkpoint(out, training_state(cfg, agent, env, carrier, counters, best))
 
     progress = _progress(cfg, counters.episodes)
     times = {"env": 0.0, "update": 0.0, "eval": 0.0}
@@ -253,7 +202,7 @@ def train(cfg: DictConfig) -> dict:
         actor.module.load_state_dict(best["actor"])
         final = evaluate(out_dir=out, log=False)
     counters.wall_time_s = time.perf_counter() - t_wall0
-    _export_policy(out, actor, env, cfg, loop.order)
+    export_run_policy(out, actor, env, cfg, loop.order)
     if cfg.figures.write:
         controller = Controller("policy", "nominal", policy)
         write_figures(
@@ -282,7 +231,7 @@ def train(cfg: DictConfig) -> dict:
     write_json(out / "metrics.json", metrics)
     if cfg.trainer.checkpoint_every:
         checkpoint(td)
-    logger.hparams(_hparams(cfg, job_overrides()), _hparam_metrics(metrics))
+    logger.hparams(run_hparams(cfg, job_overrides()), hparam_metrics(metrics))
     logger.close()
     return metrics
 
@@ -388,103 +337,3 @@ def _progress(cfg, initial: int):
         disable=not cfg.trainer.progress,
         dynamic_ncols=True,
     )
-
-
-def _export_policy(out: Path, actor, env, cfg, order: int) -> None:
-    obs_dim = env.observation_spec["observation"].shape[-1]
-    example = torch.zeros(2, obs_dim)
-    module = actor.module.to("cpu")
-    meta = {
-        "features": list(cfg.env.features),
-        "observation": observation_layout(list(cfg.env.features), order),
-        "obs_dim": obs_dim,
-        "output": "u1",
-        "actor": cfg.actor.name,
-        "surface": [float(a) for a in cfg.smc.surface],
-        "ts": float(cfg.env.ts),
-        "forward": "forward(obs: Tensor[B, obs_dim] float32) -> Tensor[B, 1] (u1)",
-    }
-    save_policy(out, module, example, meta)
-    actor.module.to(cfg.device)
-
-
-# Overrides that do not change what a run computes, left out of the TensorBoard hparams.
-NOT_HPARAMS = ("trainer.resume", "trainer.progress", "debug", "logger")
-
-
-def _hparams(cfg, overrides: list[str]) -> dict:
-    """TensorBoard hparams of a run: the seed and each key its overrides set (a sweep's swept
-    keys among them), with the run's value; a config-group choice (+exp=…, actor=mlp) as named."""
-    flat = _flat(cfg)
-    hp: dict = {"seed": int(cfg.seed)}
-    for override in overrides:
-        key, _, value = override.partition("=")
-        key = key.lstrip("~+")
-        if key.startswith(("hydra.", *NOT_HPARAMS)):
-            continue
-        leaf = flat.get(key, value)  # not a leaf: a group choice, named by its override
-        hp[key] = leaf if isinstance(leaf, int | float | str | bool) else str(leaf)
-    return hp
-
-
-def _hparam_metrics(metrics: dict) -> dict[str, float]:
-    """The final numbers compared across a sweep's jobs (the finite ones)."""
-    final, returns = metrics["final"], metrics["episode_returns"]
-    values = {
-        "hparam/rms_e1": final["train_start"]["rms_e"][0],
-        "hparam/rms_e1_generalisation": final.get("generalisation", {}).get("rms_e", [None])[0],
-        "hparam/mean_return_last10": float(np.mean(returns[-10:])) if returns else None,
-        "hparam/episodes_to_threshold": metrics["episodes_to_threshold"],
-    }
-    return {k: float(v) for k, v in values.items() if v is not None and np.isfinite(v)}
-
-
-def _flat(cfg) -> dict:
-    def walk(node, prefix):
-        for k, v in node.items():
-            key = f"{prefix}{k}"
-            if isinstance(v, dict):
-                yield from walk(v, key + ".")
-            else:
-                yield key, v
-
-    container = OmegaConf.to_container(cfg, resolve=True)
-    return dict(walk(container, ""))
-
-
-def _check_resumable(saved: dict, cfg) -> None:
-    now = {k: v for k, v in _flat(cfg).items()}
-    for key, value in saved.items():
-        if key.startswith(RESUMABLE_DIFFS):
-            continue
-        if now.get(key) != value:
-            raise ConfigError(
-                f"{key}={now.get(key)!r}: differs from the checkpoint's {value!r}; "
-                "a resumed run must use the same configuration"
-            )
-
-
-def _buffer_state(buffer) -> dict:
-    """The buffer's state with the storage's unwritten rows zeroed: LazyTensorStorage allocates
-    them with torch.empty, so they would carry arbitrary (possibly non-finite) bytes."""
-    storage = buffer.storage
-    if storage.initialized and len(storage) < storage.max_size:
-        storage._storage[len(storage) :].zero_()  # rows never sampled, overwritten when written
-    return buffer.state_dict()
-
-
-def _restore(state, loss, opt_actor, opt_critic, buffer, explore, env, generator, counters):
-    loss.load_state_dict(state["loss"])
-    opt_actor.load_state_dict(state["opt_actor"])
-    opt_critic.load_state_dict(state["opt_critic"])
-    buffer.load_state_dict(state["buffer"])
-    explore.load_state_dict(state["explore"])
-    for key, value in state["counters"].items():
-        setattr(counters, key, value)
-    rng = state["rng"]
-    torch.set_rng_state(rng["torch"])
-    np.random.set_state(rng["numpy"])
-    random.setstate(rng["python"])
-    generator.set_state(rng["buffer"])
-    env.base_env.rng.set_state(rng["env"])
-    return state["carrier"].to(env.device)

@@ -12,21 +12,11 @@ from omegaconf import DictConfig, open_dict
 from torchrl.envs import InitTracker, TransformedEnv
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from rlsmc.agent.builders import (
-    make_actor,
-    make_buffer,
-    make_critic,
-    make_exploration,
-    make_loss,
-    make_optimizers,
-    make_target_updater,
-    update_schedule,
-)
+from rlsmc.agent.build import STORED_KEYS, build_agent
 from rlsmc.agent.update import Updater
 from rlsmc.build import make_loop, make_physics
 from rlsmc.env import make_env
 from rlsmc.schema import validate_config
-from rlsmc.train import STORED_KEYS
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -70,7 +60,7 @@ class Agent:
 
 
 def make_agent(cfg: DictConfig, fill: int = 700, target_updater=None) -> Agent:
-    """Build the agent like rlsmc.train.train and fill its buffer with `fill` transitions of
+    """Build the agent with train's build_agent and fill its buffer with `fill` transitions of
     the exploring policy (env copies batched to fill quickly; the transitions are the same
     kind). `target_updater(loss)` replaces the configured one (the benchmark's "before")."""
     torch.manual_seed(int(cfg.seed))
@@ -80,28 +70,12 @@ def make_agent(cfg: DictConfig, fill: int = 700, target_updater=None) -> Agent:
         cfg.env.batch_size = 70
     env = TransformedEnv(make_env(cfg.env, loop), InitTracker())
     env.set_seed(int(cfg.seed))
-    actor = make_actor(cfg.actor, env, physics.smc.a.tolist(), list(cfg.env.features))
-    critic = make_critic(cfg.critic, env)
-    explore = make_exploration(cfg.exploration, actor, env)
-    loss = make_loss(cfg.loss, actor, critic)
-    buffer = make_buffer(cfg.buffer, torch.Generator().manual_seed(int(cfg.seed)))
-    opt_actor, opt_critic = make_optimizers(cfg.optim, loss)
-    target = (
-        make_target_updater(cfg.optim, loss) if target_updater is None else target_updater(loss)
-    )
+    built = build_agent(cfg, env, physics, target_updater=target_updater)
+    buffer = built.buffer
     td = env.reset()
     while len(buffer) < fill:
         with torch.no_grad(), set_exploration_type(ExplorationType.RANDOM):
-            td = explore(td)
+            td = built.explore(td)
         step_td, td = env.step_and_maybe_reset(td)
         buffer.extend(step_td.select(*STORED_KEYS))
-    updater = Updater(
-        loss,
-        opt_actor,
-        opt_critic,
-        target,
-        *update_schedule(cfg.loss),
-        cfg.optim.grad_clip,
-        bool(cfg.optim.bf16_autocast),
-    )
-    return Agent(cfg, env, actor, critic, loss, buffer, updater)
+    return Agent(cfg, env, built.actor, built.critic, built.loss, buffer, built.updater)
