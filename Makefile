@@ -35,19 +35,32 @@ bench: $(STAMP)
 
 # The required ablations (docs/sweeps.md): each a Hydra sweep over its values x seeds 0,1,2 on
 # paper_improved, run in parallel on this machine's cores (hydra/launcher=local), into
-# docs/results/ablations/<name>/, then report.py's tables: docs/results/ablations/<name>.md.
+# docs/results/ablations/<name>/ with the nominal SMC alone at each grid point in <name>/nominal/,
+# then report.py's tables: docs/results/ablations/<name>.md.
 # Budget and parallelism: make ablations EPISODES=20 JOBS=2 (empty: the experiment's own values).
-.PHONY: ablations
+# `make ablation-tables` rewrites the tables (and those in docs/results/ablations/README.md)
+# from the runs already there.
+.PHONY: ablations ablation-tables
 ABLATIONS ?= qu squash mismatch
 EPISODES ?=
 JOBS ?=
+ABLATION_COLUMNS ?= rms_e1/train_start,rms_e1/generalisation,rms_track/train_start,max_abs_e1/train_start,tv_u/train_start,effort_u/train_start,episodes_to_threshold,wall_time_s
 ablations: $(STAMP)
 	@status=0; for name in $(ABLATIONS); do \
-		dir=docs/results/ablations/$$name; \
 		$(BIN)/python scripts/train.py -m +exp=ablate_$$name hydra/launcher=local \
 			trainer.progress=false $(if $(EPISODES),trainer.episodes=$(EPISODES)) \
-			$(if $(JOBS),hydra.launcher.n_jobs=$(JOBS)) hydra.sweep.dir=$$dir $(ARGS) || status=1; \
-		$(BIN)/python scripts/report.py $$dir > $$dir.md.tmp && mv $$dir.md.tmp $$dir.md || status=1; \
+			$(if $(JOBS),hydra.launcher.n_jobs=$(JOBS)) \
+			hydra.sweep.dir=docs/results/ablations/$$name $(ARGS) || status=1; \
+		$(BIN)/python scripts/evaluate.py -m +exp=ablate_$$name controller=nominal seed=0 \
+			hydra.sweep.dir=docs/results/ablations/$$name/nominal || status=1; \
+	done; $(MAKE) --no-print-directory ablation-tables || status=1; exit $$status
+
+ablation-tables: $(STAMP)
+	@status=0; for name in $(ABLATIONS); do \
+		dir=docs/results/ablations/$$name; \
+		$(BIN)/python scripts/report.py $$dir --columns $(ABLATION_COLUMNS) \
+			--into docs/results/ablations/README.md:$$name > $$dir.md.tmp \
+			&& mv $$dir.md.tmp $$dir.md || { rm -f $$dir.md.tmp; status=1; }; \
 	done; exit $$status
 
 # Issue 6's benchmarks (needs the bench extra): docs/bench/results.json and the README table.

@@ -22,6 +22,7 @@ import itertools
 import json
 import math
 import os
+import re
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -67,15 +68,21 @@ class Failure:
     reason: str
 
 
+def _natural(path: Path) -> list:
+    """Sort key reading digit runs as numbers: a sweep's job 2 before job 10."""
+    return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", str(path))]
+
+
 def job_dirs(paths: Sequence[Path]) -> list[Path]:
     """Every Hydra job dir at or below the given paths: the paths in the order given, the job
-    dirs below each one sorted (so the tables list configurations in the order asked for)."""
+    dirs below each one in natural order (a sweep's jobs by number, so its configurations come
+    in the order of its grid)."""
     found: dict[Path, None] = {}
     for path in paths:
         below = {p.parent for p in path.rglob(".hydra") if p.is_dir()}
         if (path / ".hydra").is_dir():
             below.add(path)
-        found |= dict.fromkeys(sorted(below))
+        found |= dict.fromkeys(sorted(below, key=_natural))
     return list(found)
 
 

@@ -236,3 +236,20 @@ def test_configurations_in_the_order_of_the_paths_given(sweep, capsys):
         "train: +exp=paper actor=mlp",
     ]
     assert rows and all("(0/" not in r for r in rows)
+
+
+def test_a_sweeps_jobs_in_number_order(tmp_path):
+    # Lexical order would put job 10 before job 2 and q_u=1 before q_u=0.01.
+    root = tmp_path / "qu"
+    values = ["0", "0.01", "0.1", "1"]
+    for num in range(12):
+        q, seed = values[num // 3], num % 3
+        metrics = train_metrics(seed, 0.1 * (num + 1), 1.0, 0.3, None, 1.0)
+        job(root, f"{num}_q_u={q}_seed={seed}", [f"env.q_u={q}", f"seed={seed}"], metrics=metrics)
+    md = report([root])["report.md"].read_text()
+    names = [line.split(" | ")[0][2:] for line in md.splitlines() if "_seed=" in line]
+    assert names == [f"{n}_q_u={values[n // 3]}_seed={n % 3}" for n in range(12)]
+    configs = [line.split(" | ")[0][2:] for line in md.splitlines() if line.endswith(" |")]
+    assert [c for c in configs if c.startswith("train: env.q_u=")][:4] == [
+        f"train: env.q_u={q}" for q in values
+    ]
