@@ -41,7 +41,7 @@ bench: $(STAMP)
 # `make ablation-tables` rewrites the tables (and those in docs/results/ablations/README.md)
 # from the runs already there.
 .PHONY: ablations ablation-tables
-ABLATIONS ?= qu squash mismatch
+ABLATIONS ?= qu squash mismatch bound
 EPISODES ?=
 JOBS ?=
 ABLATION_COLUMNS ?= rms_e1/train_start,rms_e1/generalisation,rms_track/train_start,max_abs_e1/train_start,tv_u/train_start,effort_u/train_start,episodes_to_threshold,wall_time_s

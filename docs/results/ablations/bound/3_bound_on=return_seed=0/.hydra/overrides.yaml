@@ -1,0 +1,5 @@
+- env.bound_on=return
+- seed=0
+- +exp=ablate_bound
+- trainer.progress=False
+- trainer.episodes=60

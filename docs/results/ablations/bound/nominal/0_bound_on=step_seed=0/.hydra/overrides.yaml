@@ -1,0 +1,4 @@
+- env.bound_on=step
+- seed=0
+- +exp=ablate_bound
+- controller=nominal

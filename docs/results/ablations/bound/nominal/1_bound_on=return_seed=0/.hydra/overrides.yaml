@@ -1,0 +1,4 @@
+- env.bound_on=return
+- seed=0
+- +exp=ablate_bound
+- controller=nominal

@@ -1,0 +1,5 @@
+- plant.mismatch=0.5
+- seed=2
+- +exp=ablate_mismatch
+- trainer.progress=False
+- trainer.episodes=60

@@ -1,0 +1,4 @@
+- plant.mismatch=0.5
+- seed=0
+- +exp=ablate_mismatch
+- controller=nominal

@@ -1,0 +1,4 @@
+- plant.mismatch=1
+- seed=0
+- +exp=ablate_mismatch
+- controller=nominal

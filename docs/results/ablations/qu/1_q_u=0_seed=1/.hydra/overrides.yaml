@@ -1,0 +1,5 @@
+- env.q_u=0
+- seed=1
+- +exp=ablate_qu
+- trainer.progress=False
+- trainer.episodes=60

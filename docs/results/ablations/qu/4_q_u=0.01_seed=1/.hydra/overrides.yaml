@@ -1,0 +1,5 @@
+- env.q_u=0.01
+- seed=1
+- +exp=ablate_qu
+- trainer.progress=False
+- trainer.episodes=60

@@ -1,0 +1,4 @@
+- env.q_u=0.1
+- seed=0
+- +exp=ablate_qu
+- controller=nominal

@@ -1,0 +1,5 @@
+- actor.squash=tanh
+- seed=0
+- +exp=ablate_squash
+- trainer.progress=False
+- trainer.episodes=60

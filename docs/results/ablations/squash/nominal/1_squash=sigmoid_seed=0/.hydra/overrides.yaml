@@ -1,0 +1,4 @@
+- actor.squash=sigmoid
+- seed=0
+- +exp=ablate_squash
+- controller=nominal
