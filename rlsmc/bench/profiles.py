@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import cProfile
 import io
+import os
 import pstats
 from pathlib import Path
 
@@ -21,8 +22,8 @@ def _ops(fn, calls: int, path: Path, title: str) -> dict:
             fn()
     averages = prof.key_averages()
     path.write_text(
-        f"{title} ({calls} calls, torch.profiler, self CPU time; 2 loaded cores)\n"
-        + averages.table(sort_by="self_cpu_time_total", row_limit=25)
+        f"{title} ({calls} calls, torch.profiler, self CPU time; load average "
+        f"{os.getloadavg()[0]:.1f})\n" + averages.table(sort_by="self_cpu_time_total", row_limit=25)
     )
     total = sum(e.self_cpu_time_total for e in averages) or 1.0
     top = sorted(averages, key=lambda e: e.self_cpu_time_total, reverse=True)[:6]

@@ -15,7 +15,7 @@ from rlsmc.bench.e2e import bench_e2e
 from rlsmc.bench.envstep import bench_env
 from rlsmc.bench.profiles import profile_env, profile_train, profile_update
 from rlsmc.bench.update import bench_update, bf16_effect
-from rlsmc.io import write_json
+from rlsmc.io import atomic_open, write_json
 from rlsmc.machine import machine_info
 
 OUT = ROOT / "docs" / "bench"
@@ -150,14 +150,13 @@ def run(repeats: int = 5, quick: bool = False, compile: bool = True, resume: boo
         "threads": {
             "torch_intra_op": torch.get_num_threads(),
             "torch_inter_op": torch.get_num_interop_threads(),
-            "note": "1 thread everywhere (conf threads: 1); the machine's 2 cores were shared "
-            "with 2 training runs, so CPU time per thread is the primary measure",
+            "note": "1 thread everywhere (conf threads: 1); CPU time per thread is the primary "
+            "measure (it holds on a shared machine: see machine.loadavg_before/after)",
         },
         "machine": {
             **machine_info(torch.get_num_threads()),
             "loadavg_before": list(load0),
             "loadavg_after": list(os.getloadavg()),
-            "loaded": "2 long training runs on the 2 cores during the measurement",
         },
         "versions": _versions(),
         "bench_wall_s": time.perf_counter() - t0,
@@ -264,8 +263,9 @@ def table(results: dict) -> str:
         f"{ttr['median_wall_to_end_s'] / 60:.1f} min; {ttr['reached_threshold']} of "
         f"{len(ttr['runs'])} seeds reach RMS e1 ≤ 0.1.",
         "",
-        f"{m['cpu']}, {m['cores']} cores shared with 2 training runs (load "
-        f"{m['loadavg_before'][0]:.1f}); torch {m['torch']}, 1 thread; per-thread CPU time, "
+        f"{m['cpu']}, {m['cores']} cores, 1-minute load average {m['loadavg_before'][0]:.1f} "
+        f"before and {m['loadavg_after'][0]:.1f} after (the benchmark itself counts 1); "
+        f"torch {m['torch']}, 1 thread; per-thread CPU time, "
         "variants interleaved per repeat, ratios paired. Full figures: "
         "[docs/bench/results.json](docs/bench/results.json).",
     ]
@@ -280,4 +280,5 @@ def write_readme(results: dict) -> None:
         text = head + block + rest.split(END, 1)[1]
     else:
         text = text.rstrip("\n") + "\n\n## Benchmarks (scripts/bench.py)\n\n" + block + "\n"
-    README.write_text(text)
+    with atomic_open(README) as fh:
+        fh.write(text)
