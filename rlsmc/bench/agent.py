@@ -13,7 +13,7 @@ from torchrl.envs import InitTracker, TransformedEnv
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from rlsmc.agent.build import STORED_KEYS, build_agent
-from rlsmc.agent.update import Updater
+from rlsmc.agent.build import Agent as BuiltAgent
 from rlsmc.build import make_loop, make_physics
 from rlsmc.env import make_env
 from rlsmc.schema import validate_config
@@ -42,14 +42,11 @@ def width(w: int) -> list[str]:
 
 
 @dataclasses.dataclass
-class Agent:
-    cfg: DictConfig
-    env: TransformedEnv
-    actor: torch.nn.Module
-    critic: torch.nn.Module
-    loss: torch.nn.Module
-    buffer: object
-    updater: Updater
+class Agent(BuiltAgent):
+    """train's agent (rlsmc.agent.build.Agent) with its config, env and an update counter."""
+
+    cfg: DictConfig | None = None
+    env: TransformedEnv | None = None
     updates: int = 0
 
     def update(self) -> dict | None:
@@ -78,4 +75,5 @@ def make_agent(cfg: DictConfig, fill: int = 700, target_updater=None) -> Agent:
             td = built.explore(td)
         step_td, td = env.step_and_maybe_reset(td)
         buffer.extend(step_td.select(*STORED_KEYS))
-    return Agent(cfg, env, built.actor, built.critic, built.loss, buffer, built.updater)
+    parts = {f.name: getattr(built, f.name) for f in dataclasses.fields(built)}
+    return Agent(**parts, cfg=cfg, env=env)
