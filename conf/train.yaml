@@ -40,7 +40,7 @@ paths:
 hydra:
   callbacks:
     sweep_failures:   # a multirun with a failed job (see its failure.json) exits 1 at the end
-      _target_: rlsmc.cli.SweepFailures
+      _target_: rlsmc.runtime.cli.SweepFailures
   run:
     dir: outputs/runs/${now:%Y-%m-%d}/${now:%H-%M-%S}_${hydra.job.override_dirname}
   sweep:

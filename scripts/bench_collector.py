@@ -17,10 +17,10 @@ from torchrl.collectors import Collector
 from torchrl.envs import InitTracker, TransformedEnv
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from rlsmc.agent.builders import make_actor, make_exploration
-from rlsmc.build import make_loop, make_physics
-from rlsmc.env import make_env
-from rlsmc.machine import machine_info
+from rlsmc.agent.components import make_actor, make_exploration
+from rlsmc.runtime.machine import machine_info
+from rlsmc.sim.physics import make_loop, make_physics
+from rlsmc.training.env import make_env
 
 ROOT = Path(__file__).resolve().parents[1]
 STEPS, REPEATS = 140, 5

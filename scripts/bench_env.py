@@ -23,8 +23,8 @@ from pathlib import Path
 import torch
 from hydra import compose, initialize_config_dir
 
-from rlsmc.build import make_loop, make_physics
-from rlsmc.env import make_env
+from rlsmc.sim.physics import make_loop, make_physics
+from rlsmc.training.env import make_env
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGET_S = 0.25  # wall time of one timed run

@@ -1,7 +1,7 @@
 """Benchmark (not a test): the cost of the control-law interface on the nominal path.
 
 Baseline in the same process: `Inline`, the coupled plants with the nominal law written inline
-in `controls` (the code before rlsmc/smc/laws.py: u = û(t, x) + u1, no law call) and a plain
+in `controls` (the code before rlsmc/control/laws.py: u = û(t, x) + u1, no law call) and a plain
 `step`. Measured, for B in {1, 64}: plant-samples per CPU-second of CoupledPlants.step with
 law=nominal against Inline (interleaved A/B repeats, medians and the ratio), and of `advance`
 under each model-based law for reference. CPU time (time.process_time) rather than wall time:
@@ -23,10 +23,10 @@ from pathlib import Path
 import torch
 from hydra import compose, initialize_config_dir
 
-from rlsmc.build import make_loop, make_physics
-from rlsmc.coupled import ORIGINAL, SIMPLIFIED, Controls, CoupledPlants
-from rlsmc.machine import cpu_model
-from rlsmc.smc import LAWS
+from rlsmc.control import LAWS
+from rlsmc.runtime.machine import cpu_model
+from rlsmc.sim.coupled import ORIGINAL, SIMPLIFIED, Controls, CoupledPlants
+from rlsmc.sim.physics import make_loop, make_physics
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGET_S = 0.3  # CPU time of one timed run

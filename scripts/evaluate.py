@@ -3,8 +3,8 @@
 import hydra
 from omegaconf import DictConfig
 
-from rlsmc.cli import run
-from rlsmc.evaluate_run import evaluate
+from rlsmc.evaluation.run import evaluate
+from rlsmc.runtime.cli import run
 
 
 @hydra.main(config_path="../conf", config_name="evaluate", version_base="1.3")

@@ -2,7 +2,7 @@
 
 import sys
 
-from rlsmc.figures import main
+from rlsmc.reporting.figures import main
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -2,7 +2,7 @@
 
 import sys
 
-from rlsmc.plants_table import main
+from rlsmc.reporting.plants_table import main
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -2,7 +2,7 @@
 
 import sys
 
-from rlsmc.report import main
+from rlsmc.reporting.report import main
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -2,7 +2,7 @@
 
 import sys
 
-from rlsmc.results import seed_table
+from rlsmc.reporting.seed_table import seed_table
 
 if __name__ == "__main__":
     for folder in sys.argv[1:]:

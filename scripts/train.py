@@ -3,8 +3,8 @@
 import hydra
 from omegaconf import DictConfig
 
-from rlsmc.cli import run
-from rlsmc.train import train
+from rlsmc.runtime.cli import run
+from rlsmc.training.trainer import train
 
 
 @hydra.main(config_path="../conf", config_name="train", version_base="1.3")

@@ -19,7 +19,7 @@ from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from omegaconf import OmegaConf, open_dict
 
-from rlsmc.hparams import flat_config as _flat
+from rlsmc.runtime.hparams import flat_config as _flat
 
 from .conftest import CONF, ROOT
 

@@ -6,10 +6,10 @@ import pytest
 import torch
 from torchrl.envs import InitTracker, TransformedEnv
 
-from rlsmc.agent.builders import make_actor, make_critic, make_loss
+from rlsmc.agent.components import make_actor, make_critic, make_loss
 from rlsmc.agent.networks import SMCActor, SMCHead
-from rlsmc.build import make_loop, make_physics
-from rlsmc.env import make_env
+from rlsmc.sim.physics import make_loop, make_physics
+from rlsmc.training.env import make_env
 
 
 def _actor(squash: str, mu_scale: float = 2.5) -> SMCActor:

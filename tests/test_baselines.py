@@ -1,4 +1,4 @@
-"""The model-based baselines on the original plant (rlsmc/smc/laws.py) against the closed-loop
+"""The model-based baselines on the original plant (rlsmc/control/laws.py) against the closed-loop
 algebra of docs/baselines.md: σ̂' = p − Γ·(gain term) on the tracking surface σ̂ of x, with
 p = (1 − Γ)·drift + a_n (F − f) the mismatch and Γ = G/ĝ (1 without mismatch, 1.25 in the paper).
 Runs are sampled at every substep (ts = h) so every held law value is visible."""
@@ -11,10 +11,10 @@ import math
 import pytest
 import torch
 
-from rlsmc.build import make_loop, make_physics
-from rlsmc.coupled import CoupledPlants
-from rlsmc.errors import ConfigError
-from rlsmc.evaluate_run import evaluate
+from rlsmc.evaluation.run import evaluate
+from rlsmc.runtime.errors import ConfigError
+from rlsmc.sim.coupled import CoupledPlants
+from rlsmc.sim.physics import make_loop, make_physics
 
 from .conftest import compose_config
 

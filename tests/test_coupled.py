@@ -10,10 +10,10 @@ import torch
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
-from rlsmc.build import make_loop, make_physics
-from rlsmc.coupled import CoupledPlants
-from rlsmc.errors import ConfigError
-from rlsmc.plants import make_plants
+from rlsmc.dynamics.plants import make_plants
+from rlsmc.runtime.errors import ConfigError
+from rlsmc.sim.coupled import CoupledPlants
+from rlsmc.sim.physics import make_loop, make_physics
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
 F64 = torch.float64

@@ -10,7 +10,7 @@ import pytest
 import torch
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-from rlsmc.train import train
+from rlsmc.training.trainer import train
 
 EPISODES = 12
 CASES = {

@@ -11,8 +11,8 @@ from hydra import compose, initialize_config_dir
 from tensordict import TensorDict
 from torchrl.envs.utils import check_env_specs
 
-from rlsmc.build import make_loop, make_physics
-from rlsmc.env import CoupledPlantEnv, make_env
+from rlsmc.sim.physics import make_loop, make_physics
+from rlsmc.training.env import CoupledPlantEnv, make_env
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
 

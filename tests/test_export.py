@@ -13,7 +13,7 @@ import pytest
 import torch
 
 from rlsmc.agent.networks import SMCActor
-from rlsmc.policy_io import export_onnx
+from rlsmc.evaluation.policy_io import export_onnx
 
 from .conftest import ROOT
 

@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 from omegaconf import OmegaConf
 
-from rlsmc.build import make_loop, make_physics
-from rlsmc.evaluate import evaluate_start, make_tolerances, zero_policy
-from rlsmc.figures import main
-from rlsmc.train import train
+from rlsmc.evaluation.rollout import evaluate_start, make_tolerances, zero_policy
+from rlsmc.reporting.figures import main
+from rlsmc.sim.physics import make_loop, make_physics
+from rlsmc.training.trainer import train
 
 from .conftest import ROOT, compose_config
 from .test_train import TINY

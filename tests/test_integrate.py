@@ -8,7 +8,7 @@ import math
 import pytest
 import torch
 
-from rlsmc.integrate import INTEGRATORS, euler_step, rk4_step
+from rlsmc.dynamics.integrate import INTEGRATORS, euler_step, rk4_step
 
 W = 2.0  # harmonic oscillator x'' = -W² x
 T = 2.0

@@ -10,7 +10,7 @@ import torch
 from torchrl.envs import InitTracker, TransformedEnv
 from torchrl.objectives import TD3Loss
 
-from rlsmc.agent.builders import (
+from rlsmc.agent.components import (
     critic_params,
     make_actor,
     make_critic,
@@ -21,10 +21,10 @@ from rlsmc.agent.builders import (
 )
 from rlsmc.agent.networks import MLPActor
 from rlsmc.agent.update import Updater
-from rlsmc.build import make_loop, make_physics
-from rlsmc.env import make_env
-from rlsmc.errors import ConfigError
-from rlsmc.train import train
+from rlsmc.runtime.errors import ConfigError
+from rlsmc.sim.physics import make_loop, make_physics
+from rlsmc.training.env import make_env
+from rlsmc.training.trainer import train
 
 from .test_train import TINY
 

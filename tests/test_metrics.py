@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from rlsmc.metrics import control_metrics, full_metrics, rms, sign_flips
+from rlsmc.evaluation.metrics import control_metrics, full_metrics, rms, sign_flips
 
 TS = 0.1
 N = 100  # samples 1..N after the initial one; T = N·ts = 10 s

@@ -13,8 +13,8 @@ from torchrl.objectives import SoftUpdate
 from rlsmc.agent.target import ForeachSoftUpdate
 from rlsmc.bench.agent import make_agent, paper_config
 from rlsmc.bench.plain import PlainDDPG
-from rlsmc.build import make_loop, make_physics
-from rlsmc.env import make_env
+from rlsmc.sim.physics import make_loop, make_physics
+from rlsmc.training.env import make_env
 
 SMOKE = "smoke"
 
@@ -136,7 +136,7 @@ def test_compiled_env_gives_the_eager_trajectories():
 
 def test_gym_wrapper_is_the_torchrl_env():
     pytest.importorskip("gymnasium")
-    from rlsmc.bench.gym_env import PlantGym
+    from rlsmc.training.gym_env import PlantGym
 
     cfg = paper_config(["env.batch_size=1"])
     loop = make_loop(cfg, make_physics(cfg))
@@ -156,7 +156,7 @@ def test_gym_wrapper_is_the_torchrl_env():
 
 @pytest.mark.parametrize("key", ["optim.fused", "optim.bf16_autocast", "env.compile"])
 def test_new_switches_are_typed(key):
-    from rlsmc.errors import ConfigError
+    from rlsmc.runtime.errors import ConfigError
 
     with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
         paper_config([f"{key}=3"])

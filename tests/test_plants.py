@@ -8,10 +8,10 @@ import math
 import pytest
 import torch
 
-from rlsmc.build import make_loop, make_physics
-from rlsmc.integrate import rk4_step
-from rlsmc.plants import InvertedPendulum, StrictFeedback
-from rlsmc.plants.transform import normal_form, to_normal, to_strict
+from rlsmc.dynamics.integrate import rk4_step
+from rlsmc.dynamics.plants import InvertedPendulum, StrictFeedback
+from rlsmc.dynamics.plants.transform import normal_form, to_normal, to_strict
+from rlsmc.sim.physics import make_loop, make_physics
 from tests.conftest import compose_config
 
 PLANT_EXPS = ["inverted_pendulum", "duffing", "chain3", "strict_feedback"]

@@ -1,10 +1,10 @@
-"""The plant table writer (rlsmc/plants_table.py) on hand-made run folders."""
+"""The plant table writer (rlsmc/reporting/plants_table.py) on hand-made run folders."""
 
 from __future__ import annotations
 
 import json
 
-from rlsmc.plants_table import main
+from rlsmc.reporting.plants_table import main
 
 
 def _write(path, data):

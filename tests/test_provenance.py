@@ -17,7 +17,7 @@ import torch
 import torchrl
 from omegaconf import OmegaConf
 
-from rlsmc.provenance import RESOLVED, VERSIONS, git_state, versions, write_provenance
+from rlsmc.runtime.provenance import RESOLVED, VERSIONS, git_state, versions, write_provenance
 
 needs_git = pytest.mark.skipif(shutil.which("git") is None, reason="git not installed")
 

@@ -9,8 +9,8 @@ import pytest
 import torch
 from omegaconf import OmegaConf
 
-from rlsmc.errors import ConfigError
-from rlsmc.reference import Constant, Sine, SmoothStep, SumOfSines, make_reference
+from rlsmc.dynamics.reference import Constant, Sine, SmoothStep, SumOfSines, make_reference
+from rlsmc.runtime.errors import ConfigError
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
 T = torch.linspace(-1.0, 8.0, 37, dtype=torch.float64)

@@ -10,7 +10,7 @@ import math
 import pytest
 import yaml
 
-from rlsmc.report import main, mean_std, report
+from rlsmc.reporting.report import main, mean_std, report
 
 
 def job(root, name, overrides, script="train", metrics=None, failure=None, seed=None):

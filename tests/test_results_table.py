@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from rlsmc.results import seed_table
+from rlsmc.reporting.seed_table import seed_table
 
 
 def _run(folder, seed, a, b, ett, wall):

@@ -12,11 +12,11 @@ import pytest
 import torch
 from omegaconf import OmegaConf
 
-from rlsmc.errors import ConfigError
-from rlsmc.integrate import rk4_step
-from rlsmc.plants import make_plants
-from rlsmc.reference import Constant, Sine, make_reference
-from rlsmc.smc import NominalSMC, as_coefficients, make_smc, validate_surface
+from rlsmc.control import NominalSMC, as_coefficients, make_smc, validate_surface
+from rlsmc.dynamics.integrate import rk4_step
+from rlsmc.dynamics.plants import make_plants
+from rlsmc.dynamics.reference import Constant, Sine, make_reference
+from rlsmc.runtime.errors import ConfigError
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
 TS = 0.1  # the sample time; substeps split it into h = TS / substeps

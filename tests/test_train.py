@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 import torch
 
-from rlsmc.train import train
+from rlsmc.training.trainer import train
 
 from .conftest import CONF, ROOT
 

@@ -1,4 +1,4 @@
-"""Uncertainty models (rlsmc/uncertainty.py) against closed-form facts."""
+"""Uncertainty models (rlsmc/dynamics/uncertainty.py) against closed-form facts."""
 
 from __future__ import annotations
 
@@ -9,14 +9,14 @@ from typing import ClassVar
 import pytest
 import torch
 
-from rlsmc.build import make_loop, make_physics
-from rlsmc.coupled import CoupledPlants
-from rlsmc.env import make_env
-from rlsmc.errors import ConfigError
-from rlsmc.plants import MassSpringDamper
-from rlsmc.reference import Constant
-from rlsmc.smc import NominalSMC, as_coefficients
-from rlsmc.uncertainty import Uncertainty, make_uncertainty
+from rlsmc.control import NominalSMC, as_coefficients
+from rlsmc.dynamics.plants import MassSpringDamper
+from rlsmc.dynamics.reference import Constant
+from rlsmc.dynamics.uncertainty import Uncertainty, make_uncertainty
+from rlsmc.runtime.errors import ConfigError
+from rlsmc.sim.coupled import CoupledPlants
+from rlsmc.sim.physics import make_loop, make_physics
+from rlsmc.training.env import make_env
 from tests.conftest import compose_config
 
 F64 = torch.float64
@@ -188,7 +188,7 @@ def test_bad_uncertainty_values_are_one_line_config_errors(override, message):
 def test_training_runs_under_every_uncertainty_model(make_cfg):
     """Every preset composes, validates and trains end to end (tiny budget); the randomised
     parameters travel with the carrier, so the final metrics are finite."""
-    from rlsmc.train import train
+    from rlsmc.training.trainer import train
 
     from .test_train import TINY
 

@@ -12,14 +12,14 @@ import pytest
 import torch
 from hydra import compose, initialize_config_dir
 
-from rlsmc.cli import run
-from rlsmc.errors import ConfigError
-from rlsmc.evaluate_run import SCHEMA as EVALUATE
-from rlsmc.evaluate_run import evaluate
-from rlsmc.plants import PLANTS
-from rlsmc.reference import REFERENCES
-from rlsmc.schema import TRAIN, dataclass_node, validate_config
-from rlsmc.train import train
+from rlsmc.config.schema import TRAIN, dataclass_node, validate_config
+from rlsmc.dynamics.plants import PLANTS
+from rlsmc.dynamics.reference import REFERENCES
+from rlsmc.evaluation.run import SCHEMA as EVALUATE
+from rlsmc.evaluation.run import evaluate
+from rlsmc.runtime.cli import run
+from rlsmc.runtime.errors import ConfigError
+from rlsmc.training.trainer import train
 
 from .conftest import CONF, ROOT, compose_config
 

@@ -1,4 +1,4 @@
-# The run's figures (rlsmc/figures.py, docs/evaluation.md): the paper's Fig. 4-6 and two
+# The run's figures (rlsmc/reporting/figures.py, docs/evaluation.md): the paper's Fig. 4-6 and two
 # robustness figures, as PNG under <run dir>/figures/ (with robustness.json) and as TensorBoard
 # images. Training writes them at its end when `write` is true; scripts/figures.py for any run.
 write: true

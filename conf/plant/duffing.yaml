@@ -1,4 +1,4 @@
-# Forced double-well Duffing oscillator (rlsmc/plants/duffing.py):
+# Forced double-well Duffing oscillator (rlsmc/dynamics/plants/duffing.py):
 # x2' = −delta x2 − alpha x1 − beta x1³ + forcing cos(omega t) + gain u.
 # The model is linear and unforced: it misses the cubic spring, the forcing and some damping.
 name: duffing

@@ -1,4 +1,4 @@
-# Strict-feedback plant in Remark 1's normal coordinates z = (ξ1, ξ1') (rlsmc/plants/strict_feedback.py):
+# Strict-feedback plant in Remark 1's normal coordinates z = (ξ1, ξ1') (rlsmc/dynamics/plants/strict_feedback.py):
 # ξ1' = p sin ξ1 + (1 + q ξ1²) ξ2,  ξ2' = −k ξ1 − c ξ2 + b u.
 # The model underestimates the nonlinearity (p, q) and the stiffness, and overestimates the gain b.
 name: strict_feedback

@@ -1,4 +1,4 @@
-# Uncertainty models on the ORIGINAL plant and its measurement (rlsmc/uncertainty.py,
+# Uncertainty models on the ORIGINAL plant and its measurement (rlsmc/dynamics/uncertainty.py,
 # docs/plants.md): x_n' = F + Δf(t, x) + G·(1 + δg(t, x))·(sat(u) + d(t)), x measured with noise.
 # This default changes nothing; the other files of this group set one model each, and every key
 # is sweepable (e.g. -m uncertainty=disturbance uncertainty.disturbance.constant=0,1,2).

@@ -6,7 +6,7 @@ import torch
 from tensordict import TensorDictBase
 from torchrl.objectives import SoftUpdate, TD3Loss
 
-from rlsmc.agent.builders import critic_params
+from rlsmc.agent.components import critic_params
 
 
 class Updater:

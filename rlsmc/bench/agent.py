@@ -12,11 +12,11 @@ from omegaconf import DictConfig, open_dict
 from torchrl.envs import InitTracker, TransformedEnv
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from rlsmc.agent.build import STORED_KEYS, build_agent
-from rlsmc.agent.build import Agent as BuiltAgent
-from rlsmc.build import make_loop, make_physics
-from rlsmc.env import make_env
-from rlsmc.schema import validate_config
+from rlsmc.agent.factory import STORED_KEYS, build_agent
+from rlsmc.agent.factory import Agent as BuiltAgent
+from rlsmc.config.schema import validate_config
+from rlsmc.sim.physics import make_loop, make_physics
+from rlsmc.training.env import make_env
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -43,7 +43,7 @@ def width(w: int) -> list[str]:
 
 @dataclasses.dataclass
 class Agent(BuiltAgent):
-    """train's agent (rlsmc.agent.build.Agent) with its config, env and an update counter."""
+    """train's agent (rlsmc.agent.factory.Agent) with its config, env and an update counter."""
 
     cfg: DictConfig | None = None
     env: TransformedEnv | None = None

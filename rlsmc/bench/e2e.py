@@ -13,8 +13,8 @@ from omegaconf import open_dict
 
 from rlsmc.bench.agent import paper_config
 from rlsmc.bench.timing import summary
-from rlsmc.build import make_loop, make_physics
-from rlsmc.train import train
+from rlsmc.sim.physics import make_loop, make_physics
+from rlsmc.training.trainer import train
 
 
 def pipeline_run(episodes: int, overrides: list[str] = ()) -> dict:
@@ -45,7 +45,7 @@ def _sb3_model(seed: int = 0):
     from stable_baselines3 import DDPG
     from stable_baselines3.common.noise import OrnsteinUhlenbeckActionNoise
 
-    from rlsmc.bench.gym_env import PlantGym
+    from rlsmc.training.gym_env import PlantGym
 
     cfg = paper_config()
     env = PlantGym(make_loop(cfg, make_physics(cfg)), cfg.env)

@@ -10,7 +10,7 @@ import torch
 
 from rlsmc.bench.agent import paper_config
 from rlsmc.bench.timing import interleaved, summary
-from rlsmc.build import make_loop, make_physics
+from rlsmc.sim.physics import make_loop, make_physics
 
 
 def _loop(dtype: str, compile: bool):

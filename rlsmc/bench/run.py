@@ -15,8 +15,8 @@ from rlsmc.bench.e2e import bench_e2e
 from rlsmc.bench.envstep import bench_env
 from rlsmc.bench.profiles import profile_env, profile_train, profile_update
 from rlsmc.bench.update import bench_update, bf16_effect
-from rlsmc.io import atomic_open, write_json
-from rlsmc.machine import machine_info
+from rlsmc.runtime.io import atomic_open, write_json
+from rlsmc.runtime.machine import machine_info
 
 OUT = ROOT / "docs" / "bench"
 README = ROOT / "README.md"

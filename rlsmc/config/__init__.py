@@ -1,0 +1,1 @@
+"""The configuration schema every key is checked against at start-up (names, types)."""

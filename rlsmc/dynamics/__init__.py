@@ -1,0 +1,1 @@
+"""What is simulated: plants in normal form, references, integrators, uncertainty models."""

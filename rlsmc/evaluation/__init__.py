@@ -1,0 +1,1 @@
+"""Rollouts of any controller, their metrics, robustness maps, policy files, evaluate.py."""

@@ -1,0 +1,68 @@
+"""scripts/evaluate.py's job: build a controller from config, roll it out, write results."""
+
+from __future__ import annotations
+
+import torch
+from omegaconf import DictConfig
+
+from rlsmc.config.schema import STR, TRAIN, one_of, optional, validate_config
+from rlsmc.control import LAWS
+from rlsmc.evaluation.policy_io import load_policy
+from rlsmc.evaluation.rollout import (
+    Controller,
+    evaluate_start,
+    make_tolerances,
+    rollout_starts,
+    start_metrics,
+    write_evaluation,
+    zero_policy,
+)
+from rlsmc.runtime.errors import ConfigError
+from rlsmc.sim.physics import make_loop, make_physics
+
+CONTROLLERS = (*LAWS, "policy")
+# conf/evaluate.yaml: the training config plus what to evaluate.
+SCHEMA = {**TRAIN, "controller": one_of(CONTROLLERS), "policy": {"run_dir": optional(STR)}}
+
+
+def make_controller(cfg: DictConfig) -> Controller:
+    """cfg.controller: a law of rlsmc.control.LAWS, or `policy` (the nominal law + a trained
+    run's u1)."""
+    if cfg.controller not in CONTROLLERS:
+        raise ConfigError(f"controller={cfg.controller!r}: must be one of {', '.join(CONTROLLERS)}")
+    if cfg.controller != "policy":
+        return Controller(cfg.controller, cfg.controller, zero_policy)
+    module, _ = load_policy(cfg.policy.run_dir, list(cfg.env.features))
+
+    def policy(obs: torch.Tensor) -> torch.Tensor:
+        return module(obs).reshape(-1)
+
+    return Controller("policy", "nominal", policy)
+
+
+def evaluate(cfg: DictConfig) -> dict:
+    """Evaluate cfg.controller from cfg.eval.x0 (flat metrics, trajectory.csv) and from every
+    named start of cfg.eval.starts (metrics.json: starts.<name>); writes into the run dir."""
+    validate_config(cfg, SCHEMA)
+    torch.set_num_threads(int(cfg.threads))
+    controller = make_controller(cfg)
+    physics = make_physics(cfg)
+    loop = make_loop(cfg, physics, law=controller.law)
+    tol = make_tolerances(cfg.eval)
+    for key in ("x0", "xhat0"):
+        value = cfg.eval[key]
+        if value is not None and len(value) != loop.order:
+            raise ConfigError(f"eval.{key}={list(value)}: needs {loop.order} values")
+    starts = {name: list(x0) for name, x0 in cfg.eval.starts.items()}
+    for name, x0 in starts.items():
+        if len(x0) != loop.order:
+            raise ConfigError(f"eval.starts.{name}={x0}: needs {loop.order} values")
+    horizon = int(cfg.eval.horizon)
+    traj, metrics = evaluate_start(
+        loop, controller.policy, cfg.env, cfg.eval.x0, cfg.eval.xhat0, horizon, tol
+    )
+    metrics["controller"] = cfg.controller
+    named = rollout_starts(loop, controller.policy, starts, cfg.eval.xhat0, horizon, cfg.env)
+    metrics["starts"] = {name: start_metrics(loop, tr, tol) for name, tr in named.items()}
+    write_evaluation(cfg.paths.output_dir, traj, metrics)
+    return metrics

@@ -1,0 +1,1 @@
+"""Reading run dirs back: report, seed and plant tables, figures, plots."""

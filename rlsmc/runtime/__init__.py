@@ -1,0 +1,1 @@
+"""Below everything: ConfigError, atomic files, logger, provenance, machine info, hparams, cli."""

@@ -1,0 +1,1 @@
+"""The closed loop: coupled plants, THE transition, observations, initial states, physics."""

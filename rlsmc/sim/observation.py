@@ -1,0 +1,53 @@
+"""What a policy observes of the coupled plants: the error e = x − x̂ (paper eq. 19), optionally
+with x, x̂, the reference (y and its derivatives) and t, in the order given by `features`."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import torch
+from torch import Tensor
+
+from rlsmc.sim.coupled import ORIGINAL, SIMPLIFIED, CoupledPlants
+
+FEATURES = ("e", "x", "x_hat", "ref", "t")
+
+
+def observation_layout(features: Sequence[str], order: int) -> list[str]:
+    """Names of the observation's columns, in order."""
+    names: list[str] = []
+    for feat in features:
+        if feat == "t":
+            names.append("t")
+        elif feat == "ref":
+            names += ["ref"] + [f"ref_d{k}" for k in range(1, order + 1)]
+        else:
+            names += [f"{feat}{i}" for i in range(1, order + 1)]
+    return names
+
+
+def observe(
+    plants: CoupledPlants,
+    features: Sequence[str],
+    t: Tensor,
+    X: Tensor,
+    generator: torch.Generator | None = None,
+) -> Tensor:
+    """The observation for state (t [B], X [B, 2, n]) as a float32 tensor [B, obs_dim].
+
+    e and x come from the measured x (uncertainty.noise_std, noise drawn from `generator`);
+    x̂, the reference and t are exact."""
+    x = plants.uncertainty.measure(X[..., ORIGINAL, :], generator)
+    parts = []
+    for feat in features:
+        if feat == "e":
+            parts.append(x - X[..., SIMPLIFIED, :])
+        elif feat == "x":
+            parts.append(x)
+        elif feat == "x_hat":
+            parts.append(X[..., SIMPLIFIED, :])
+        elif feat == "ref":
+            parts.append(plants.smc.reference.derivatives(t, plants.order))
+        elif feat == "t":
+            parts.append(t.unsqueeze(-1))
+    return torch.cat(parts, dim=-1).to(torch.float32)

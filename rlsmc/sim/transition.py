@@ -1,0 +1,114 @@
+"""THE sample transition of the coupled plants, shared by the TorchRL env, every evaluation
+rollout and the gymnasium env: (t, X, u1) -> (t', X', reward, terminated, truncated, diverged).
+
+Reward at the next sample r_k = −Σ q_i e_i(k+1)² − q_u u1(k)² (paper eq. 20). An episode is
+truncated after `horizon` samples and terminated when the reward (bound_on=step, paper Sec. V
+text) or the running return (bound_on=return, paper Algorithm 1) falls below `bound`, or when
+the plant diverges: a non-finite or out-of-bound state, or a non-finite action. A diverged
+copy's state is made finite (clamped at the bound) so nothing non-finite leaves the transition.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+
+import torch
+from torch import Tensor
+
+from rlsmc.dynamics.plants.base import NormalFormPlant
+from rlsmc.sim.coupled import CoupledPlants
+
+BOUND_ON = ("step", "return")
+
+
+def step_reward(e: Tensor, u1: Tensor, q: Tensor, q_u: float) -> Tensor:
+    """r = −Σ q_i e_i² − q_u u1² (paper eq. 20); e [B, n], u1 [B] -> [B]."""
+    return -(q * e**2).sum(-1) - q_u * u1**2
+
+
+@dataclasses.dataclass(frozen=True)
+class EpisodeRules:
+    """What a sample pays and what ends an episode (the `env` node's reward and limits)."""
+
+    q: Tensor  # [n] weights of e_i²
+    q_u: float
+    horizon: int  # samples per episode (truncation)
+    bound: float | None  # None: no early termination on the reward
+    bound_on: str  # step | return
+    divergence_bound: float
+
+    @classmethod
+    def make(
+        cls,
+        q: Sequence[float],
+        q_u: float,
+        horizon: int,
+        bound: float | None,
+        bound_on: str,
+        divergence_bound: float,
+        dtype: torch.dtype,
+    ) -> EpisodeRules:
+        return cls(
+            torch.tensor(list(q), dtype=dtype),
+            float(q_u),
+            int(horizon),
+            None if bound is None else float(bound),
+            bound_on,
+            float(divergence_bound),
+        )
+
+
+@dataclasses.dataclass
+class Step:
+    """One transition's outcome, each [B] (X [B, 2, n]); `ret` and `steps` are the running
+    return and sample count of the episode including this sample."""
+
+    t: Tensor
+    X: Tensor
+    z: Tensor | None
+    reward: Tensor
+    ret: Tensor
+    steps: Tensor
+    terminated: Tensor
+    truncated: Tensor
+    diverged: Tensor
+
+
+def transition(
+    plants: CoupledPlants,
+    rules: EpisodeRules,
+    t: Tensor,
+    X: Tensor,
+    u1: Tensor,
+    ret: Tensor,
+    steps: Tensor,
+    z: Tensor | None = None,
+    stacked: NormalFormPlant | None = None,
+    u1_charged: Tensor | None = None,
+) -> Step:
+    """One sample from (t [B], X [B, 2, n]) under the held u1 [B] (law state z; `stacked`: per-copy
+    truth parameters, CoupledPlants.randomised); ret [B] and steps [B] are the episode's so far.
+    `u1_charged` is what q_u·u1² charges when it is not u1 itself (a model-based law's u − û)."""
+    u1_finite = torch.nan_to_num(u1, nan=0.0, posinf=0.0, neginf=0.0)
+    t_next, X_next, z_next = plants.advance(t, X, u1_finite, z, plants=stacked)
+    lim = rules.divergence_bound
+    bad_state = ~torch.isfinite(X_next).all(-1).all(-1) | (X_next.abs().amax((-2, -1)) > lim)
+    diverged = bad_state | ~torch.isfinite(u1)
+    X_next = torch.where(diverged[:, None, None], X_next.nan_to_num(lim, lim, -lim), X_next)
+    X_next = X_next.clamp(-lim, lim)
+    if z_next is not None:
+        z_next = z_next.nan_to_num(lim, lim, -lim).clamp(-lim, lim)
+    e = plants.error(X_next)
+    # A diverged copy's action is penalised at most at the bound, so q_u·u1² stays finite.
+    charged = u1_finite if u1_charged is None else u1_charged
+    u1_cost = torch.where(diverged, charged.clamp(-lim, lim), charged)
+    reward = step_reward(e, u1_cost, rules.q, rules.q_u)
+    ret = ret + reward
+    steps = steps + 1
+    terminated = diverged.clone()
+    if rules.bound is not None:
+        reading = reward if rules.bound_on == "step" else ret
+        terminated |= reading < rules.bound
+    truncated = (steps >= rules.horizon) & ~terminated
+    return Step(t_next, X_next, z_next, reward, ret, steps, terminated, truncated, diverged)

@@ -1,0 +1,1 @@
+"""Learning: the TorchRL and gymnasium envs, the trainer (paper Algorithm 1), checkpoints."""

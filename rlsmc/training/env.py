@@ -1,0 +1,211 @@
+"""The batched TorchRL environment over the coupled plants (paper Fig. 2).
+
+One env holds B independent copies (batch_size=[B]) of the pair (original plant, simplified
+closed loop). Action: u1 of shape [B, 1]. Observation: the error e = x − x̂ (optionally with x, x̂,
+the reference and t, in the order given by `features`). Reward at the next sample:
+r_k = −Σ q_i e_i(k+1)² − q_u u1(k)² (paper eq. 20). Episodes are truncated after `horizon`
+samples and terminated when the reward (bound_on=step, paper Sec. V text) or the running return
+(bound_on=return, paper Algorithm 1) falls below `bound`, or when the plant diverges.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Literal
+
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torch import Tensor
+from torchrl.data import Categorical, Composite, Unbounded
+from torchrl.envs import EnvBase
+
+from rlsmc.dynamics.uncertainty import draw_parameters
+from rlsmc.sim.coupled import CoupledPlants
+from rlsmc.sim.observation import FEATURES, observation_layout, observe
+from rlsmc.sim.starts import Starts
+from rlsmc.sim.transition import BOUND_ON, EpisodeRules, transition
+
+
+class CoupledPlantEnv(EnvBase):
+    """TorchRL env over `CoupledPlants`; the plant state stays float64, the observation float32."""
+
+    def __init__(
+        self,
+        plants: CoupledPlants,
+        batch_size: int,
+        horizon: int,
+        q: Sequence[float],
+        q_u: float,
+        bound: float | None,
+        bound_on: Literal["step", "return"],
+        x0: Sequence[float],
+        xhat0: Sequence[float] | None = None,
+        x0_box: tuple[Sequence[float], Sequence[float]] | None = None,
+        features: Sequence[str] = ("e",),
+        divergence_bound: float = 1e3,
+        device: str | torch.device = "cpu",
+    ) -> None:
+        super().__init__(batch_size=torch.Size([batch_size]), device=device)
+        n = plants.order
+        self.plants, self.horizon, self.bound, self.bound_on = plants, horizon, bound, bound_on
+        self.features = tuple(features)
+        self.rules = EpisodeRules.make(
+            q, q_u, horizon, bound, bound_on, divergence_bound, plants.dtype
+        )
+        self.starts = Starts(x0, xhat0, x0_box, plants.dtype)
+        self.rng = torch.Generator().manual_seed(0)
+        # Per-episode randomisation of the truth (uncertainty.randomise): the draws travel in the
+        # tensordict ("plant_params" [B, k]), so a saved carrier resumes the same episodes.
+        self.ranges = dict(plants.uncertainty.randomise)
+        obs_dim = len(observation_layout(self.features, n))
+        B = (batch_size,)
+        extra = {}
+        if self.ranges:
+            extra["plant_params"] = Unbounded(
+                shape=(*B, len(self.ranges)), dtype=plants.dtype, device=device
+            )
+        self.observation_spec = Composite(
+            **extra,
+            observation=Unbounded(shape=(*B, obs_dim), dtype=torch.float32, device=device),
+            state=Unbounded(shape=(*B, 2, n), dtype=plants.dtype, device=device),
+            time=Unbounded(shape=(*B, 1), dtype=plants.dtype, device=device),
+            episode_return=Unbounded(shape=(*B, 1), dtype=torch.float32, device=device),
+            step_count=Unbounded(shape=(*B, 1), dtype=torch.int64, device=device),
+            diverged=Unbounded(shape=(*B, 1), dtype=torch.bool, device=device),
+            shape=B,
+            device=device,
+        )
+        self.action_spec = Unbounded(shape=(*B, 1), dtype=torch.float32, device=device)
+        self.reward_spec = Unbounded(shape=(*B, 1), dtype=torch.float32, device=device)
+        flag = Categorical(2, shape=(*B, 1), dtype=torch.bool, device=device)
+        self.done_spec = Composite(
+            done=flag.clone(),
+            terminated=flag.clone(),
+            truncated=flag.clone(),
+            shape=B,
+            device=device,
+        )
+
+    # -- initial states -------------------------------------------------------------------------
+    def initial_states(self, count: int) -> Tensor:
+        """Stacked initial states [count, 2, n]: x0 fixed or from the box; x̂0 = x0 unless set."""
+        return self.starts.draw(count, self.rng).to(self.device)
+
+    def _reset(self, tensordict: TensorDictBase | None, **kwargs) -> TensorDictBase:
+        B = self.batch_size[0]
+        mask = None if tensordict is None else tensordict.get("_reset", None)
+        X = self.initial_states(B)
+        t = torch.zeros(B, dtype=self.plants.dtype, device=self.device)
+        ret = torch.zeros(B, 1, device=self.device)
+        steps = torch.zeros(B, 1, dtype=torch.int64, device=self.device)
+        if mask is not None and tensordict is not None and "state" in tensordict.keys():
+            keep = ~mask.reshape(B)
+            X = torch.where(keep[:, None, None], tensordict["state"], X)
+            t = torch.where(keep, tensordict["time"].reshape(B), t)
+            ret = torch.where(keep[:, None], tensordict["episode_return"], ret)
+            steps = torch.where(keep[:, None], tensordict["step_count"], steps)
+        false = torch.zeros(B, 1, dtype=torch.bool, device=self.device)
+        extra = {}
+        if self.ranges:
+            draws = draw_parameters(self.ranges, B, self.rng, self.plants.dtype)
+            P = torch.stack(list(draws.values()), dim=-1).to(self.device)
+            if mask is not None and tensordict is not None and "plant_params" in tensordict.keys():
+                P = torch.where(~mask.reshape(B, 1), tensordict["plant_params"], P)
+            extra["plant_params"] = P
+        return TensorDict(
+            {
+                **extra,
+                "observation": observe(self.plants, self.features, t, X, self.rng),
+                "state": X,
+                "time": t.unsqueeze(-1),
+                "episode_return": ret,
+                "step_count": steps,
+                "diverged": false,
+                "done": false.clone(),
+                "terminated": false.clone(),
+                "truncated": false.clone(),
+            },
+            batch_size=self.batch_size,
+            device=self.device,
+        )
+
+    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        X, t = tensordict["state"], tensordict["time"].squeeze(-1)
+        u1 = tensordict["action"].squeeze(-1).to(self.plants.dtype)
+        extra, stacked = {}, None
+        if self.ranges:
+            P = tensordict["plant_params"]
+            extra["plant_params"] = P
+            stacked = self.plants.randomised(dict(zip(self.ranges, P.unbind(-1), strict=True)))
+        ret = tensordict["episode_return"].squeeze(-1).to(self.plants.dtype)
+        steps = tensordict["step_count"].squeeze(-1)
+        s = transition(self.plants, self.rules, t, X, u1, ret, steps, stacked=stacked)
+        return TensorDict(
+            {
+                **extra,
+                "observation": observe(self.plants, self.features, s.t, s.X, self.rng),
+                "state": s.X,
+                "time": s.t.unsqueeze(-1),
+                "episode_return": s.ret.unsqueeze(-1).float(),
+                "step_count": s.steps.unsqueeze(-1),
+                "diverged": s.diverged.unsqueeze(-1),
+                "reward": s.reward.unsqueeze(-1).float(),
+                "done": (s.terminated | s.truncated).unsqueeze(-1),
+                "terminated": s.terminated.unsqueeze(-1),
+                "truncated": s.truncated.unsqueeze(-1),
+            },
+            batch_size=self.batch_size,
+            device=self.device,
+        )
+
+    def _set_seed(self, seed: int | None) -> None:
+        self.rng = torch.Generator().manual_seed(0 if seed is None else int(seed))
+
+
+def make_env(cfg, plants: CoupledPlants, device: str | torch.device = "cpu") -> CoupledPlantEnv:
+    """The batched env from the `env` node (reward, horizon, bound, initial states, features)."""
+    from rlsmc.runtime.errors import ConfigError
+
+    n = plants.order
+    if not isinstance(cfg.horizon, int) or cfg.horizon < 1:
+        raise ConfigError(f"env.horizon={cfg.horizon}: must be an integer >= 1")
+    if not isinstance(cfg.batch_size, int) or cfg.batch_size < 1:
+        raise ConfigError(f"env.batch_size={cfg.batch_size}: must be an integer >= 1")
+    q = [float(v) for v in cfg.q]
+    if len(q) != n or any(v < 0 for v in q):
+        raise ConfigError(f"env.q={q}: needs {n} weights, each >= 0")
+    if float(cfg.q_u) < 0:
+        raise ConfigError(f"env.q_u={cfg.q_u}: must be >= 0")
+    if cfg.bound_on not in BOUND_ON:
+        raise ConfigError(f"env.bound_on={cfg.bound_on!r}: must be 'step' or 'return'")
+    for key in ("x0", "xhat0", "x0_low", "x0_high"):
+        value = cfg.get(key)
+        if value is not None and len(value) != n:
+            raise ConfigError(f"env.{key}={list(value)}: needs {n} values, one per state")
+    box = None
+    if cfg.x0_low is not None or cfg.x0_high is not None:
+        if cfg.x0_low is None or cfg.x0_high is None:
+            raise ConfigError("env.x0_low/x0_high: set both or neither")
+        if any(lo > hi for lo, hi in zip(cfg.x0_low, cfg.x0_high, strict=True)):
+            raise ConfigError(f"env.x0_low={list(cfg.x0_low)}: must be <= env.x0_high")
+        box = (list(cfg.x0_low), list(cfg.x0_high))
+    bad = [f for f in cfg.features if f not in FEATURES]
+    if bad or not len(cfg.features):
+        raise ConfigError(f"env.features={list(cfg.features)}: each must be one of {FEATURES}")
+    if not float(cfg.divergence_bound) > 0:
+        raise ConfigError(f"env.divergence_bound={cfg.divergence_bound}: must be > 0")
+    return CoupledPlantEnv(
+        plants,
+        batch_size=cfg.batch_size,
+        horizon=cfg.horizon,
+        q=q,
+        q_u=float(cfg.q_u),
+        bound=None if cfg.bound is None else float(cfg.bound),
+        bound_on=cfg.bound_on,
+        x0=list(cfg.x0),
+        xhat0=None if cfg.xhat0 is None else list(cfg.xhat0),
+        x0_box=box,
+        features=list(cfg.features),
+        divergence_bound=float(cfg.divergence_bound),
+        device=device,
+    )
