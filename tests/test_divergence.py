@@ -5,6 +5,7 @@ weights or the optimisers; training runs to the end."""
 from __future__ import annotations
 
 import json
+import math
 
 import pytest
 import torch
@@ -74,3 +75,31 @@ def test_training_survives_a_diverging_plant(case, make_cfg, tmp_path):
 
     policy = torch.jit.load(str(run / "policy.pt"))
     assert torch.isfinite(policy(torch.randn(64, 2) * 100)).all()
+
+
+@pytest.mark.parametrize("case", ["nan_at_once", "out_of_bound"])
+def test_evaluation_rollouts_handle_divergence_as_training_does(case):
+    """The evaluation rollout runs THE transition: a diverging copy is flagged from the sample it
+    diverged at, held finite at the bound from then on, and its metrics are finite."""
+    from hydra import compose, initialize_config_dir
+
+    from rlsmc.evaluation.rollout import make_tolerances, rollout_batch, start_metrics
+    from rlsmc.sim.physics import make_loop, make_physics
+
+    conf = str(__import__("pathlib").Path(__file__).resolve().parents[1] / "conf")
+    with initialize_config_dir(config_dir=conf, version_base="1.3"):
+        cfg = compose("train", overrides=["+exp=paper", *CASES[case]])
+    loop = make_loop(cfg, make_physics(cfg))
+    x0 = torch.tensor([[0.0, 0.0], [2.0, -1.0]], dtype=torch.float64)
+    traj = rollout_batch(loop, lambda obs: obs.new_zeros(obs.shape[0]), x0, None, 70, cfg.env)
+    for name, value in traj.items():
+        if value.is_floating_point():
+            assert torch.isfinite(value).all(), name
+    flags = traj["diverged"]
+    assert flags[:, -1].all() and not flags[:, 0].any()
+    k = int(flags[0].float().argmax())  # first row flagged: the state there is held
+    assert (traj["x"][0, k:] == traj["x"][0, k]).all()
+    assert (traj["x"][0, k].abs() <= float(cfg.env.divergence_bound)).all()
+    tol = make_tolerances(cfg.eval)
+    m = start_metrics(loop, {key: v[:1] for key, v in traj.items()}, tol)
+    assert m["diverged"] is True and all(map(math.isfinite, m["rms_e"]))

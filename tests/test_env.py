@@ -171,4 +171,4 @@ def test_a_destabilised_plant_diverges_finitely():
     assert r["next", "diverged"][:, -1].all() and r["next", "terminated"][:, -1].all()
     assert not r["next", "diverged"][:, :-1].any()
     assert all_finite(r)
-    assert (r["next", "state"].abs() <= env.divergence_bound).all()
+    assert (r["next", "state"].abs() <= env.rules.divergence_bound).all()

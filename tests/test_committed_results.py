@@ -1,0 +1,39 @@
+"""The committed runs still mean what they say: `scripts/evaluate.py controller=policy` on every
+committed seed of docs/results/{paper,paper_improved} reproduces that run's final metrics
+(RMS e from the training start and from [2, −1]) from its policy file and its own overrides."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf, open_dict
+
+ROOT = Path(__file__).resolve().parents[1]
+RUNS = sorted((ROOT / "docs" / "results").glob("paper*/seed_*"))
+# seed 0 of each experiment in the default suite, every other seed with -m slow
+CASES = [pytest.param(run, marks=() if run.name == "seed_0" else pytest.mark.slow) for run in RUNS]
+
+
+@pytest.mark.parametrize("run", CASES, ids=lambda p: f"{p.parent.name}/{p.name}")
+def test_committed_policy_reproduces_its_metrics(run, tmp_path):
+    from rlsmc.evaluation.run import evaluate
+
+    overrides = [str(o) for o in OmegaConf.load(run / ".hydra" / "overrides.yaml")]
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
+        cfg = compose(
+            "evaluate",
+            overrides=[*overrides, "controller=policy", f"policy.run_dir={run}"],
+        )
+    with open_dict(cfg):
+        cfg.paths.output_dir = str(tmp_path)
+    got = evaluate(cfg)["starts"]
+    want = json.loads((run / "metrics.json").read_text())["final"]
+    for start in ("train_start", "generalisation"):
+        assert got[start]["rms_e"] == pytest.approx(want[start]["rms_e"], rel=1e-6, abs=1e-9)
+
+
+def test_every_headline_seed_is_checked():
+    assert len(RUNS) == 10
