@@ -70,5 +70,5 @@ class PlantGym(gym.Env):
             self.loop, self.rules, self.t, self.X, u1, self.ret, self.steps, stacked=self.stacked
         )
         self.t, self.X, self.ret, self.steps = s.t, s.X, s.ret, s.steps
-        info = {"diverged": bool(s.diverged[0])}
+        info = {"diverged": bool(s.diverged[0]), "episode_return": float(s.ret[0])}
         return self._obs(), float(s.reward[0]), bool(s.terminated[0]), bool(s.truncated[0]), info

@@ -1,0 +1,239 @@
+"""scripts/train_peer.py's job: a Stable-Baselines3 peer (TD3 or SAC at SB3's defaults) trained on
+the plant on the same footing as our agent (docs/baselines.md), written as a standard run dir.
+
+Same footing: the gymnasium env (rlsmc/training/gym_env.py) runs THE transition of our TorchRL
+env — the same observation (env.features), reward, bound, horizon, initial-state distribution and
+per-episode truth randomisation — and the sample budget is ours: peer.total_timesteps = null
+means trainer.episodes × env.horizon × env.batch_size env samples (env.batch_size copies are a
+DummyVecEnv). SB3 needs a bounded action: u1 ∈ [−peer.action_bound, peer.action_bound]. The
+periodic and final deterministic evaluations, episodes_to_threshold, trainer.keep and the
+exported policy are the trainer's (rlsmc/training/trainer.py), so report.py, figures and
+scripts/evaluate.py controller=policy read a peer's run dir like any of ours.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from omegaconf import DictConfig, OmegaConf
+
+from rlsmc.config.schema import INT, NUM, TRAIN, Type, one_of, optional, validate_config
+from rlsmc.evaluation.policy_io import save_policy
+from rlsmc.evaluation.rollout import make_tolerances, rollout_starts, zero_policy
+from rlsmc.runtime.errors import ConfigError
+from rlsmc.runtime.hparams import hparam_metrics, run_hparams
+from rlsmc.runtime.io import write_json
+from rlsmc.runtime.logger import Logger
+from rlsmc.runtime.machine import machine_info
+from rlsmc.runtime.provenance import job_overrides, package_version
+from rlsmc.sim.observation import observation_layout
+from rlsmc.sim.physics import make_loop, make_physics
+from rlsmc.training.peer_actor import layer_spec, peer_actor
+
+# The trainer's evaluation, so a peer's final.<start> are computed exactly as ours.
+from rlsmc.training.trainer import Counters, _eval_starts, _evaluate
+
+ALGOS = ("td3", "sac")
+# conf/train_peer.yaml: the training config plus the peer node.
+SCHEMA = {
+    **TRAIN,
+    "peer": {
+        "algo": one_of(ALGOS),
+        "total_timesteps": optional(INT),
+        "action_bound": NUM,
+        "action_noise_std": optional(NUM),
+        "kwargs": Type("a mapping of SB3 keyword arguments", lambda v: isinstance(v, dict)),
+    },
+}
+# SB3 hyper-parameters recorded in metrics.json (the defaults actually used).
+RECORDED = ("learning_rate", "buffer_size", "learning_starts", "batch_size", "tau", "gamma")
+RECORDED += ("train_freq", "gradient_steps", "policy_delay", "target_policy_noise")
+RECORDED += ("target_noise_clip", "ent_coef", "target_entropy", "target_update_interval")
+
+
+def sample_budget(cfg: DictConfig) -> int:
+    """peer.total_timesteps, or ours: trainer.episodes × env.horizon × env.batch_size."""
+    if cfg.peer.total_timesteps is not None:
+        return int(cfg.peer.total_timesteps)
+    return int(cfg.trainer.episodes) * int(cfg.env.horizon) * int(cfg.env.batch_size)
+
+
+def _check(cfg: DictConfig) -> None:
+    validate_config(cfg, SCHEMA)
+    if cfg.trainer.episodes < 1:
+        raise ConfigError(f"trainer.episodes={cfg.trainer.episodes}: must be an integer >= 1")
+    if cfg.trainer.eval_every < 0:
+        raise ConfigError(f"trainer.eval_every={cfg.trainer.eval_every}: must be an integer >= 0")
+    if cfg.trainer.keep not in ("last", "best"):
+        raise ConfigError(f"trainer.keep={cfg.trainer.keep!r}: must be 'last' or 'best'")
+    if cfg.trainer.resume is not None:
+        raise ConfigError(f"trainer.resume={cfg.trainer.resume}: a peer run cannot be resumed")
+    if not cfg.peer.action_bound > 0:
+        raise ConfigError(f"peer.action_bound={cfg.peer.action_bound}: must be > 0")
+    if cfg.peer.total_timesteps is not None and cfg.peer.total_timesteps < 1:
+        raise ConfigError(f"peer.total_timesteps={cfg.peer.total_timesteps}: must be >= 1")
+    noise = cfg.peer.action_noise_std
+    if noise is not None and (cfg.peer.algo != "td3" or not noise > 0):
+        raise ConfigError(f"peer.action_noise_std={noise}: TD3 only, and > 0 (or null)")
+
+
+def make_model(cfg: DictConfig, loop):
+    """The SB3 model on env.batch_size copies of PlantGym, seeded with cfg.seed."""
+    from stable_baselines3 import SAC, TD3
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.noise import NormalActionNoise
+
+    from rlsmc.training.gym_env import PlantGym
+
+    bound = float(cfg.peer.action_bound)
+    venv = make_vec_env(
+        lambda: PlantGym(loop, cfg.env, action_bound=bound), n_envs=int(cfg.env.batch_size)
+    )
+    kwargs = dict(OmegaConf.to_container(cfg.peer.kwargs, resolve=True))
+    if cfg.peer.action_noise_std is not None:  # in SB3's scaled action space [−1, 1]
+        std = float(cfg.peer.action_noise_std)
+        kwargs["action_noise"] = NormalActionNoise(np.zeros(1), np.full(1, std))
+    algo = {"td3": TD3, "sac": SAC}[cfg.peer.algo]
+    try:
+        return algo("MlpPolicy", venv, seed=int(cfg.seed), device=cfg.device, verbose=0, **kwargs)
+    except TypeError as err:
+        raise ConfigError(f"peer.kwargs={kwargs}: {algo.__name__} rejects them ({err})") from None
+
+
+def _callback(on_step):
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class Hook(BaseCallback):
+        def _on_step(self) -> bool:
+            on_step(self.num_timesteps, self.locals["dones"], self.locals["infos"])
+            return True
+
+    return Hook()
+
+
+def train_peer(cfg: DictConfig) -> dict:
+    """Train cfg.peer.algo on the coupled plants; returns (and writes) the run's metrics."""
+    t_start = time.perf_counter()
+    _check(cfg)
+    make_tolerances(cfg.eval)  # a bad tolerance fails before training, not at its end
+    torch.set_num_threads(int(cfg.threads))
+    physics = make_physics(cfg)
+    loop = make_loop(cfg, physics, compile=False)
+    eval_starts = _eval_starts(cfg, loop.order)
+    model = make_model(cfg, loop)
+    module = peer_actor(model)
+    device = model.device
+    out = Path(cfg.paths.output_dir)
+    logger = Logger(cfg.logger, out)
+    logger.text("config", f"```yaml\n{OmegaConf.to_yaml(cfg)}\n```")
+    counters = Counters()
+    best: dict[str, dict] = {}
+    keep_best = cfg.trainer.keep == "best"
+
+    def policy(obs: torch.Tensor) -> torch.Tensor:
+        return module(obs.to(device)).reshape(-1).cpu()
+
+    nominal = rollout_starts(
+        loop, zero_policy, eval_starts, cfg.eval.xhat0, int(cfg.eval.horizon), cfg.env
+    )
+
+    def evaluate(out_dir: Path | None = None, log: bool = True) -> dict:
+        results = _evaluate(
+            cfg, loop, policy, eval_starts, nominal, counters, logger if log else None, out_dir
+        )
+        rms = results["train_start"]["rms_e"][0]
+        if rms < counters.best_rms_e1:  # NaN never wins
+            counters.best_rms_e1, counters.best_episode = rms, counters.episodes
+            best["actor"] = copy.deepcopy(model.actor.state_dict())
+        return results
+
+    t_wall0 = time.perf_counter()
+    every, budget = int(cfg.trainer.eval_every), sample_budget(cfg)
+
+    def on_step(env_steps: int, dones, infos) -> None:
+        counters.env_steps = env_steps
+        for done, info in zip(dones, infos, strict=True):
+            if not done:
+                continue
+            counters.episodes += 1
+            counters.returns.append(info["episode_return"])  # float64 (Monitor's is rounded)
+            counters.diverged_episodes += int(info.get("diverged", False))
+            elapsed = max(time.perf_counter() - t_wall0, 1e-9)
+            scalars = {
+                "train/episode_return": counters.returns[-1],
+                "train/episode_length": int(info["episode"]["l"]),
+                "train/diverged_episodes": counters.diverged_episodes,
+                "time/env_steps_per_s": env_steps / elapsed,
+                "time/wall_s": elapsed,
+            }
+            logger.scalars(scalars, env_steps)
+            if every and counters.episodes % every == 0 and env_steps < budget:
+                evaluate()  # not at the budget's end: the final evaluation follows
+
+    model.learn(total_timesteps=budget, callback=_callback(on_step))
+    # Final deterministic evaluation of the last policy, or of the best evaluated one when
+    # trainer.keep=best (selected on the training start only), as the trainer does.
+    final = evaluate(out_dir=None if keep_best else out)
+    if keep_best and "actor" in best:
+        model.actor.load_state_dict(best["actor"])
+        final = evaluate(out_dir=out, log=False)
+    counters.wall_time_s = time.perf_counter() - t_wall0
+    export_peer_policy(out, module.to("cpu"), cfg, loop.order)
+    metrics = {
+        "final": final,
+        "episodes_to_threshold": counters.episodes_to_threshold,
+        "policy_kept": cfg.trainer.keep,
+        "policy_episode": counters.best_episode if keep_best else counters.episodes,
+        "threshold_rms_e1": float(cfg.trainer.threshold_rms_e1),
+        "episodes": counters.episodes,
+        "env_steps": counters.env_steps,
+        "diverged_episodes": counters.diverged_episodes,
+        "episode_returns": counters.returns,
+        "wall_time_s": counters.wall_time_s,
+        "process_wall_s": time.perf_counter() - t_start,
+        "seed": int(cfg.seed),
+        "machine": machine_info(int(cfg.threads)),
+        "peer": {
+            "algo": cfg.peer.algo,
+            "library": f"stable-baselines3 {package_version('stable-baselines3')}",
+            "total_timesteps": budget,
+            "action_bound": float(cfg.peer.action_bound),
+            "hyperparameters": _hyperparameters(model),
+        },
+    }
+    write_json(out / "metrics.json", metrics)
+    logger.hparams(run_hparams(cfg, job_overrides()), hparam_metrics(metrics))
+    logger.close()
+    return metrics
+
+
+def _hyperparameters(model) -> dict:
+    """The SB3 settings the model trained with (its defaults unless peer.kwargs set them)."""
+    out = {k: getattr(model, k) for k in RECORDED if hasattr(model, k)}
+    out["net_arch"] = model.policy.net_arch
+    out["action_noise"] = None if model.action_noise is None else repr(model.action_noise)
+    return {k: v if isinstance(v, int | float | str | None) else str(v) for k, v in out.items()}
+
+
+def export_peer_policy(out: Path, module, cfg: DictConfig, order: int) -> None:
+    """policy.pt (+ policy.onnx) and policy.json of the peer's deterministic actor, in the layout
+    of our runs' export (policy_io.export_run_policy) plus what rebuilds the network."""
+    obs_dim = module.net[0].in_features
+    meta = {
+        "features": list(cfg.env.features),
+        "observation": observation_layout(list(cfg.env.features), order),
+        "obs_dim": obs_dim,
+        "output": "u1",
+        "actor": f"sb3_{cfg.peer.algo}",
+        "surface": [float(a) for a in cfg.smc.surface],
+        "ts": float(cfg.env.ts),
+        "forward": "forward(obs: Tensor[B, obs_dim] float32) -> Tensor[B, 1] (u1)",
+        "layers": layer_spec(module),
+        "action_bound": [float(module.low), float(module.high)],
+        "action_map": "u1 = clamp(low + (net(obs) + 1)(high − low)/2, low, high)",
+    }
+    save_policy(out, module.eval(), torch.zeros(2, obs_dim), meta)

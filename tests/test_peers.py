@@ -1,0 +1,131 @@
+"""Stable-Baselines3 peers (scripts/train_peer.py): the exported actor is SB3's deterministic
+action, a tiny run writes a standard run dir that scripts/evaluate.py controller=policy
+reproduces, on our sample budget and deterministically for a fixed seed."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+
+from rlsmc.runtime.errors import ConfigError
+from rlsmc.sim.physics import make_loop, make_physics
+from rlsmc.training.peer_actor import layer_spec, peer_actor
+from rlsmc.training.peers import make_model, sample_budget, train_peer
+
+from .conftest import ROOT, compose_config
+
+pytest.importorskip("stable_baselines3")  # the bench extra
+
+# 12 episodes of 10 samples: 120 env samples, past SB3's learning_starts = 100, so the policy
+# exported has had 20 gradient steps.
+TINY = ["+exp=smoke", "trainer.episodes=12", "logger.figures=false"]
+
+
+def _script(name: str, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / name), *args],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+
+
+@pytest.mark.parametrize("algo", ["td3", "sac"])
+def test_exported_actor_is_sb3s_deterministic_action(algo):
+    cfg = compose_config("train_peer", ["+exp=smoke", f"peer={algo}", "peer.action_bound=7.5"])
+    model = make_model(cfg, make_loop(cfg, make_physics(cfg)))
+    module = peer_actor(model)
+    last = module.net[-2]  # the last Linear: scaled up so that tanh saturates on some inputs
+    with torch.no_grad():
+        last.weight.mul_(200.0)
+    obs = torch.randn(64, 2, generator=torch.Generator().manual_seed(1))
+    expected, _ = model.predict(obs.numpy(), deterministic=True)
+    with torch.no_grad():
+        u1 = module(obs)
+    assert u1.shape == (64, 1)
+    torch.testing.assert_close(u1, torch.as_tensor(expected), rtol=0, atol=1e-5)
+    assert float(u1.max()) > 7.0 and float(u1.min()) < -7.0 and float(u1.abs().max()) <= 7.5
+    widths = {"td3": [[2, 400], [400, 300], [300, 1]], "sac": [[2, 256], [256, 256], [256, 1]]}
+    spec = layer_spec(module)
+    assert [s["linear"] for s in spec if "linear" in s] == widths[algo]  # SB3's default net_arch
+    assert spec[-1] == {"activation": "tanh"}
+
+
+def test_sample_budget_is_ours():
+    cfg = compose_config("train_peer", ["+exp=paper_improved", "env.batch_size=4"])
+    assert sample_budget(cfg) == 150 * 70 * 4
+    cfg = compose_config("train_peer", ["+exp=paper", "peer.total_timesteps=123"])
+    assert sample_budget(cfg) == 123
+
+
+@pytest.fixture(scope="module")
+def peer_run(tmp_path_factory) -> Path:
+    run_dir = tmp_path_factory.mktemp("peer") / "td3"
+    proc = _script("train_peer.py", *TINY, f"hydra.run.dir={run_dir}")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return run_dir
+
+
+def test_peer_run_dir_and_evaluate_reproduces_it(peer_run, tmp_path):
+    metrics = json.loads((peer_run / "metrics.json").read_text())
+    assert metrics["env_steps"] == 12 * 10 and metrics["episodes"] == 12  # none ended early
+    assert len(metrics["episode_returns"]) == 12 and metrics["seed"] == 0
+    assert metrics["peer"]["algo"] == "td3" and metrics["peer"]["total_timesteps"] == 120
+    assert metrics["peer"]["hyperparameters"]["learning_starts"] == 100  # SB3's default
+    for name in ("train_start", "generalisation"):
+        assert (peer_run / f"eval_{name}" / "trajectory.csv").is_file()
+    meta = json.loads((peer_run / "policy.json").read_text())
+    assert meta["features"] == ["e"] and meta["observation"] == ["e1", "e2"]
+    assert meta["action_bound"] == [-20.0, 20.0]
+    out = tmp_path / "eval"
+    proc = _script(
+        "evaluate.py",
+        "+exp=smoke",
+        "controller=policy",
+        f"policy.run_dir={peer_run}",
+        f"hydra.run.dir={out}",
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    evaluated = json.loads((out / "metrics.json").read_text())["starts"]
+    for name, final in metrics["final"].items():
+        assert evaluated[name]["rms_e"][0] == pytest.approx(final["rms_e"][0], abs=1e-6)
+        assert evaluated[name]["tv_u"] == pytest.approx(final["tv_u"], rel=1e-6)
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    acc = EventAccumulator(str(peer_run / "tb"))
+    acc.Reload()
+    returns = acc.Scalars("train/episode_return")
+    assert [e.step for e in returns] == [10 * k for k in range(1, 13)]  # env steps on x
+    evaluated_at = [e.step for e in acc.Scalars("eval/train_start/rms_e1")]
+    assert evaluated_at == [20 * k for k in range(1, 7)]  # every 2 episodes, the last: final
+
+
+def test_same_seed_same_run(peer_run, tmp_path):
+    """Deterministic on CPU; the periodic evaluations (none here) draw on no training RNG."""
+    cfg = compose_config("train_peer", [*TINY, "trainer.eval_every=0"], tmp_path / "again")
+    again = train_peer(cfg)
+    first = json.loads((peer_run / "metrics.json").read_text())
+    assert again["episode_returns"] == first["episode_returns"]
+    assert again["final"]["train_start"]["rms_e"] == first["final"]["train_start"]["rms_e"]
+
+
+@pytest.mark.parametrize(
+    ("override", "key"),
+    [
+        ("peer.algo=ppo", "peer.algo"),
+        ("peer.action_bound=0", "peer.action_bound"),
+        ("+peer.kwargs.bogus=1", "peer.kwargs"),
+        ("peer.action_noise_std=-1", "peer.action_noise_std"),
+    ],
+)
+def test_bad_peer_settings_are_config_errors(tmp_path, override, key):
+    cfg = compose_config("train_peer", ["+exp=smoke", override], tmp_path / "run")
+    with pytest.raises(ConfigError, match=rf"^{key}"):
+        train_peer(cfg)
+    assert not (tmp_path / "run" / "metrics.json").exists()
