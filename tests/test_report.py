@@ -1,5 +1,7 @@
-"""scripts/report.py on synthetic run dirs: grouping by configuration, mean ± std over seeds
-(hand-computed), episodes to threshold, failed runs by name."""
+"""scripts/report.py on synthetic run dirs: grouping by configuration, mean ± std, median and
+IQM with its bootstrap interval over seeds (hand-computed, and a numpy bootstrap of our own),
+episodes to threshold, failed runs by name. The tests that check no interval use few bootstrap
+replications (--reps) to stay fast."""
 
 from __future__ import annotations
 
@@ -7,6 +9,7 @@ import csv
 import json
 import math
 
+import numpy as np
 import pytest
 import yaml
 
@@ -104,7 +107,7 @@ def test_mean_and_sample_std_by_hand():
 
 
 def test_per_configuration_table(sweep):
-    written = report([sweep])
+    written = report([sweep], reps=50)
     assert set(written) == {"report.md", "report.csv", "runs.csv"}
     assert all(p.parent == sweep for p in written.values())
     rows = {r["configuration"]: r for r in read_csv(written["report.csv"])}
@@ -136,7 +139,7 @@ def test_per_configuration_table(sweep):
 
 
 def test_markdown_and_failed_runs(sweep):
-    md = report([sweep])["report.md"].read_text()
+    md = report([sweep], reps=50)["report.md"].read_text()
     assert "| train: +exp=paper | 3 | 0.2333 ± 0.1528 | 3 ± 2.646 |" in md
     assert "| 60 (2/3) | 20 ± 10 |" in md
     assert "| train: +exp=paper actor=mlp | 1 | 0.5 | 0.7 |" in md
@@ -162,7 +165,7 @@ def test_markdown_and_failed_runs(sweep):
 
 def test_several_run_dirs_and_out(sweep, tmp_path, capsys):
     runs = [sweep / "ddpg" / "0_smc", sweep / "ddpg" / "2_smc"]
-    assert main([*map(str, runs), "--out", str(tmp_path / "rep")]) == 0
+    assert main([*map(str, runs), "--out", str(tmp_path / "rep"), "--reps", "50"]) == 0
     assert "| train: +exp=paper | 2 |" in capsys.readouterr().out
     rows = read_csv(tmp_path / "rep" / "report.csv")
     assert float(rows[0]["rms_e1/train_start_mean"]) == pytest.approx(0.25)
@@ -186,7 +189,7 @@ def test_chosen_columns_by_hand_and_missing_metric(tmp_path, capsys):
         job(root / "new", f"seed_{seed}", ["+exp=paper", f"seed={seed}"], metrics=m, seed=seed)
     job(root / "old", "seed_0", ["actor=mlp"], metrics=train_metrics(0, 0.1, 0.2, 0.3, 5, 1.0))
     cols = "rms_e1/train_start,tv_u/train_start,max_abs_e1/train_start,episodes_to_threshold"
-    assert main([str(root), "--columns", cols]) == 0
+    assert main([str(root), "--columns", cols, "--reps", "50"]) == 0
     out = capsys.readouterr().out
     assert "| runs | rms_e1/train_start | tv_u/train_start | max_abs_e1/train_start |" in out
     assert f"| train: +exp=paper | 2 | 0.1 ± 0 | 3 ± {math.sqrt(2):.4g} | 1.5 ± 0.7071 |" in out
@@ -196,7 +199,8 @@ def test_chosen_columns_by_hand_and_missing_metric(tmp_path, capsys):
 def test_table_into_file_between_markers(sweep, tmp_path):
     readme = tmp_path / "README.md"
     readme.write_text("# T\n<!-- cmp:start -->\nold table\n<!-- cmp:end -->\ntail\n")
-    assert main([str(sweep), "--columns", "rms_e1/train_start", "--into", f"{readme}:cmp"]) == 0
+    args = ["--columns", "rms_e1/train_start", "--into", f"{readme}:cmp", "--reps", "50"]
+    assert main([str(sweep), *args]) == 0
     text = readme.read_text()
     assert "old table" not in text
     assert text.startswith("# T\n<!-- cmp:start -->\n| configuration | runs | rms_e1/train_start |")
@@ -225,9 +229,10 @@ def test_bad_columns_or_target_is_one_line_error(sweep, tmp_path, capsys, args, 
 
 def test_configurations_in_the_order_of_the_paths_given(sweep, capsys):
     """model_based before ddpg when asked so; an evaluation has no episodes to threshold."""
-    assert main([str(sweep / "model_based"), str(sweep / "ddpg"), "--out", str(sweep)]) == 0
+    paths = [str(sweep / "model_based"), str(sweep / "ddpg")]
+    assert main([*paths, "--out", str(sweep), "--reps", "50"]) == 0
     rows = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("| evaluate")]
-    table = (sweep / "report.md").read_text().split("## Per run")[0]
+    table = (sweep / "report.md").read_text().split("## Per configuration (IQM")[0]
     configs = [ln.split(" | ")[0][2:] for ln in table.splitlines() if ln.startswith("| ")][1:]
     assert configs == [
         "evaluate: +exp=paper controller=nominal",
@@ -246,10 +251,71 @@ def test_a_sweeps_jobs_in_number_order(tmp_path):
         q, seed = values[num // 3], num % 3
         metrics = train_metrics(seed, 0.1 * (num + 1), 1.0, 0.3, None, 1.0)
         job(root, f"{num}_q_u={q}_seed={seed}", [f"env.q_u={q}", f"seed={seed}"], metrics=metrics)
-    md = report([root])["report.md"].read_text()
+    md = report([root], reps=50)["report.md"].read_text()
     names = [line.split(" | ")[0][2:] for line in md.splitlines() if "_seed=" in line]
     assert names == [f"{n}_q_u={values[n // 3]}_seed={n % 3}" for n in range(12)]
     configs = [line.split(" | ")[0][2:] for line in md.splitlines() if line.endswith(" |")]
     assert [c for c in configs if c.startswith("train: env.q_u=")][:4] == [
         f"train: env.q_u={q}" for q in values
     ]
+
+
+def _numpy_bootstrap(values, reps, seed=0):
+    """An IQM percentile interval of our own: numpy's global RNG seeded, each replication
+    drawing n runs with replacement (np.random.choice, as rliable's stratified bootstrap does
+    for one task), the IQM as the mean of the sorted middle (n − 2⌊n/4⌋ values)."""
+    x = np.asarray(values, dtype=float)
+    n, cut = len(x), len(x) // 4
+    np.random.seed(seed)
+    stats = []
+    for _ in range(reps):
+        resample = x[np.random.choice(n, (n, 1))][:, 0]
+        stats.append(np.sort(resample)[cut : n - cut].mean())
+    return np.percentile(stats, [2.5, 97.5])
+
+
+def test_median_and_iqm_with_interval_per_configuration(tmp_path, capsys):
+    """Eight seeds with RMS e1 8, 1, 7, 2, 6, 3, 5, 4 (mean 4.5, median 4.5, IQM = mean of
+    3, 4, 5, 6 = 4.5) and generalisation 10·seed² (median of 0, 10, 40, …, 490 = (90+160)/2 =
+    125; IQM = (40+90+160+250)/4 = 135); the interval is a numpy bootstrap of our own."""
+    root = tmp_path / "runs"
+    for seed, rms in enumerate([8.0, 1.0, 7.0, 2.0, 6.0, 3.0, 5.0, 4.0]):
+        m = train_metrics(seed, rms, 10.0 * seed**2, 0.3, None, 1.0)
+        job(root, f"seed_{seed}", ["+exp=paper", f"seed={seed}"], metrics=m, seed=seed)
+    readme = tmp_path / "README.md"
+    readme.write_text("<!-- t:start -->\n<!-- t:end -->\n")
+    cols = "rms_e1/train_start,rms_e1/generalisation"
+    args = ["--columns", cols, "--reps", "400", "--into", f"{readme}:t", "--into-stat", "iqm"]
+    assert main([str(root), *args]) == 0
+    row = read_csv(root / "report.csv")[0]
+    assert float(row["rms_e1/train_start_median"]) == pytest.approx(4.5)
+    assert float(row["rms_e1/train_start_iqm"]) == pytest.approx(4.5)
+    assert float(row["rms_e1/generalisation_median"]) == pytest.approx(125.0)
+    assert float(row["rms_e1/generalisation_iqm"]) == pytest.approx(135.0)
+    for col, values in (
+        ("rms_e1/train_start", [8.0, 1.0, 7.0, 2.0, 6.0, 3.0, 5.0, 4.0]),
+        ("rms_e1/generalisation", [10.0 * s**2 for s in range(8)]),
+    ):
+        low, high = float(row[f"{col}_iqm_low"]), float(row[f"{col}_iqm_high"])
+        assert [low, high] == pytest.approx(_numpy_bootstrap(values, 400), rel=1e-12)
+        assert low <= float(row[f"{col}_iqm"]) <= high
+    md = (root / "report.md").read_text()
+    assert "## Per configuration (median over seeds)" in md
+    assert "rliable, 400 replications, seed 0" in md
+    iqm_cell = f"4.5 [{low_high(row, 'rms_e1/train_start')}]"
+    assert f"| train: +exp=paper | 8 | {iqm_cell} |" in md
+    assert f"| train: +exp=paper | 8 | {iqm_cell} |" in readme.read_text()
+    assert "| train: +exp=paper | 8 | 4.5 | 125 |" in md  # the median table
+
+
+def low_high(row, col):
+    return f"{float(row[col + '_iqm_low']):.4g}, {float(row[col + '_iqm_high']):.4g}"
+
+
+def test_bootstrap_is_reproducible(sweep):
+    first = read_csv(report([sweep], reps=100)["report.csv"])
+    np.random.seed(123)  # the caller's global RNG state does not matter, and is kept
+    state = np.random.get_state()[1].copy()
+    again = read_csv(report([sweep], reps=100)["report.csv"])
+    assert first == again
+    assert (np.random.get_state()[1] == state).all()

@@ -8,9 +8,12 @@ failed if it has a failure.json, or no metrics.json.
 Per run: RMS e1 and RMS x1 − y from every named start (train: final.<start>; evaluate:
 starts.<start>, or the flat metrics from eval.x0 for older runs), episodes_to_threshold and wall
 time (train runs). Per configuration: mean ± sample standard deviation (ddof = 1) over its runs,
+the median, and the interquartile mean with its 95 % stratified-bootstrap confidence interval
+(rlsmc/reporting/aggregate.py: rliable, `--reps` replications, a fixed seed);
 episodes_to_threshold over the runs that reached it with how many did. `--columns` picks other
 per-start metrics (docs/metrics.md; a run without one shows —), `--into FILE:MARKER` also puts
-the per-configuration table into a file between markers (the README's comparison table).
+a per-configuration table (`--into-stat`: mean ± std, IQM [CI] or median) into a file between
+markers (the README's comparison table).
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ import json
 import math
 import os
 import re
+import statistics
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -30,6 +34,7 @@ from pathlib import Path
 
 import yaml
 
+from rlsmc.reporting.aggregate import BOOTSTRAP_REPS, BOOTSTRAP_SEED, CONFIDENCE, iqm_ci
 from rlsmc.runtime.io import atomic_open
 
 IGNORED = ("seed", "trainer.resume", "trainer.progress", "debug")  # do not change the result
@@ -50,6 +55,18 @@ START_METRICS = (
     "return",
 )
 RUN_METRICS = ("episodes_to_threshold", "wall_time_s")
+CSV_STATS = ("mean", "std", "n", "median", "iqm", "iqm_low", "iqm_high")  # per column
+IQM_NOTE = (
+    "IQM: the mean of the middle 50 % of the runs; [low, high]: its 95 % percentile interval "
+    "from a stratified bootstrap over the runs (rliable, {reps} replications, seed {seed}); "
+    "one run: its value alone."
+)
+STATS = ("mean", "iqm", "median")  # what a per-configuration table shows (--into-stat)
+TITLES = {
+    "mean": "mean ± std over seeds",
+    "iqm": f"IQM [{CONFIDENCE:.0%} CI] over seeds",
+    "median": "median over seeds",
+}
 
 
 @dataclass
@@ -191,9 +208,13 @@ class Summary:
     stats: dict[str, dict[str, float | int]]
 
 
-def summarise(runs: Sequence[Run], columns: Sequence[str] | None = None) -> list[Summary]:
+def summarise(
+    runs: Sequence[Run], columns: Sequence[str] | None = None, reps: int = BOOTSTRAP_REPS
+) -> list[Summary]:
     """Per configuration (in order of first appearance): per column mean, std, n (values
-    present); episodes_to_threshold also `reached` (runs that reached it) of `of` runs."""
+    present), median, iqm with iqm_low, iqm_high (its bootstrap CI from `reps` replications;
+    NaN for fewer than 2 values); episodes_to_threshold also `reached` (runs that reached it)
+    of `of` runs."""
     groups: dict[str, list[Run]] = {}
     for run in runs:
         groups.setdefault(run.config, []).append(run)
@@ -204,8 +225,11 @@ def summarise(runs: Sequence[Run], columns: Sequence[str] | None = None) -> list
             values = [r.values.get(col) for r in members]
             present = [float(v) for v in values if v is not None and math.isfinite(float(v))]
             mean, std = mean_std(present) if present else (math.nan, math.nan)
-            stats[col] = {"mean": mean, "std": std, "n": len(present)}
-            trained = [r for r in members if r.script == "train"]
+            median = statistics.median(present) if present else math.nan
+            iqm, low, high = iqm_ci(present, reps)
+            stats[col] = {"mean": mean, "std": std, "n": len(present), "median": median}
+            stats[col] |= {"iqm": iqm, "iqm_low": low, "iqm_high": high}
+            trained = [r for r in members if r.script.startswith("train")]  # train, train_peer
             if col == "episodes_to_threshold" and trained:
                 stats[col] |= {"reached": len(present), "of": len(trained)}
         out.append(Summary(config, members, stats))
@@ -216,14 +240,26 @@ def _fmt(x: float | None) -> str:
     return "—" if x is None or not math.isfinite(x) else f"{x:.4g}"
 
 
-def _cell(col: str, s: dict) -> str:
-    if col == "episodes_to_threshold" and "reached" in s:
-        return f"{_fmt(s['mean'])} ({s['reached']}/{s['of']})"
+def _value(s: dict, stat: str) -> str:
+    """One statistic of a column: mean ± std, IQM [low, high], or the median; a single value
+    alone."""
     if s["n"] == 0:
         return "—"
-    return (
-        _fmt(s["mean"]) if not math.isfinite(s["std"]) else f"{_fmt(s['mean'])} ± {_fmt(s['std'])}"
-    )
+    if stat == "median":
+        return _fmt(s["median"])
+    if stat == "iqm":
+        if not math.isfinite(s["iqm_low"]):
+            return _fmt(s["iqm"])
+        return f"{_fmt(s['iqm'])} [{_fmt(s['iqm_low'])}, {_fmt(s['iqm_high'])}]"
+    if not math.isfinite(s["std"]):
+        return _fmt(s["mean"])
+    return f"{_fmt(s['mean'])} ± {_fmt(s['std'])}"
+
+
+def _cell(col: str, s: dict, stat: str = "mean") -> str:
+    if col == "episodes_to_threshold" and "reached" in s:
+        return f"{_fmt(s[stat]) if stat != 'iqm' else _value(s, stat)} ({s['reached']}/{s['of']})"
+    return _value(s, stat)
 
 
 def _md_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
@@ -232,11 +268,13 @@ def _md_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
     return "\n".join(lines)
 
 
-def configuration_table(summaries: Sequence[Summary], cols: Sequence[str]) -> str:
-    """The per-configuration markdown table (mean ± std over seeds)."""
+def configuration_table(
+    summaries: Sequence[Summary], cols: Sequence[str], stat: str = "mean"
+) -> str:
+    """The per-configuration markdown table of `stat` (STATS) over seeds."""
     rows = [
         [s.config.replace("|", "\\|"), str(len(s.runs))]
-        + [_cell(c, s.stats[c]) if c in s.stats else "—" for c in cols]
+        + [_cell(c, s.stats[c], stat) if c in s.stats else "—" for c in cols]
         for s in summaries
     ]
     return _md_table(["configuration", "runs", *cols], rows)
@@ -247,10 +285,15 @@ def markdown(
     runs: Sequence[Run],
     failures: Sequence[Failure],
     columns: Sequence[str] | None = None,
+    reps: int = BOOTSTRAP_REPS,
 ) -> str:
     cols = _columns(runs, columns)
-    parts = ["## Per configuration (mean ± std over seeds)", ""]
-    parts += [configuration_table(summaries, cols), ""]
+    parts = []
+    for stat in STATS:
+        parts += [f"## Per configuration ({TITLES[stat]})", ""]
+        if stat == "iqm":
+            parts += [IQM_NOTE.format(reps=reps, seed=BOOTSTRAP_SEED), ""]
+        parts += [configuration_table(summaries, cols, stat), ""]
     parts += ["## Per run", ""]
     rows = [
         [r.name, r.config, "—" if r.seed is None else str(r.seed)]
@@ -269,15 +312,15 @@ def summary_csv(
     cols = _columns(runs, columns)
     header = ["configuration", "runs"]
     for c in cols:
-        header += [f"{c}_mean", f"{c}_std", f"{c}_n"]
+        header += [f"{c}_{k}" for k in CSV_STATS]
     buf = io.StringIO()
     writer = csv.writer(buf)
     writer.writerow(header)
     for s in summaries:
         row: list = [s.config, len(s.runs)]
         for c in cols:
-            st = s.stats.get(c, {"mean": math.nan, "std": math.nan, "n": 0})
-            row += [repr(st["mean"]), repr(st["std"]), st["n"]]
+            st = s.stats.get(c, {"n": 0})
+            row += [st["n"] if k == "n" else repr(st.get(k, math.nan)) for k in CSV_STATS]
         writer.writerow(row)
     return buf.getvalue()
 
@@ -330,15 +373,18 @@ def report(
     out: Path | None = None,
     columns: Sequence[str] | None = None,
     into: tuple[Path, str] | None = None,
+    into_stat: str = "mean",
+    reps: int = BOOTSTRAP_REPS,
 ) -> dict[str, Path]:
     """Write report.md, report.csv (per configuration) and runs.csv (per run) into `out`
     (default: the one given dir, else the inputs' common parent), and the per-configuration
-    table into `into` = (file, marker) if given; returns the paths of the three."""
+    table of `into_stat` into `into` = (file, marker) if given; returns the paths of the
+    three. `reps`: bootstrap replications of each IQM interval (0: none)."""
     runs, failures, root = collect(paths)
-    summaries = summarise(runs, columns)
+    summaries = summarise(runs, columns, reps)
     folder = out or (paths[0] if len(paths) == 1 else root)
     texts = {
-        "report.md": markdown(summaries, runs, failures, columns),
+        "report.md": markdown(summaries, runs, failures, columns, reps),
         "report.csv": summary_csv(summaries, runs, columns),
         "runs.csv": runs_csv(runs, failures, columns),
     }
@@ -348,7 +394,8 @@ def report(
             fh.write(text)
         written[name] = Path(folder) / name
     if into is not None:
-        write_between_markers(*into, configuration_table(summaries, _columns(runs, columns)))
+        table = configuration_table(summaries, _columns(runs, columns), into_stat)
+        write_between_markers(*into, table)
     return written
 
 
@@ -377,6 +424,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="also put the per-configuration table into FILE between "
         "<!-- MARKER:start --> and <!-- MARKER:end -->",
     )
+    parser.add_argument(
+        "--into-stat",
+        choices=STATS,
+        default="mean",
+        help="what the --into table shows: mean ± std (default), IQM [95%% CI], or the median",
+    )
+    parser.add_argument(
+        "--reps",
+        type=int,
+        default=BOOTSTRAP_REPS,
+        help=f"bootstrap replications of each IQM interval (default {BOOTSTRAP_REPS}; 0: none)",
+    )
     ns = parser.parse_args(argv)
     missing = [p for p in ns.paths if not p.is_dir()]
     if missing:
@@ -395,6 +454,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             into = parse_into(ns.into)
         except ValueError as err:
             return _error(f"--into {ns.into!r}: {err}")
-    written = report(ns.paths, ns.out, columns, into)
+    if ns.reps < 0:
+        return _error(f"--reps {ns.reps}: must be an integer >= 0")
+    written = report(ns.paths, ns.out, columns, into, ns.into_stat, ns.reps)
     sys.stdout.write(written["report.md"].read_text())
     return 0
