@@ -115,6 +115,16 @@ def test_same_seed_same_run(peer_run, tmp_path):
     assert again["final"]["train_start"]["rms_e"] == first["final"]["train_start"]["rms_e"]
 
 
+def test_env_copies_share_the_budget(tmp_path):
+    """env.batch_size = 2: two PlantGym copies, 2 episodes × 10 samples × 2 copies = 40 env
+    samples, i.e. 4 episodes of 10."""
+    overrides = ["+exp=smoke", "trainer.episodes=2", "env.batch_size=2", "trainer.eval_every=0"]
+    metrics = train_peer(compose_config("train_peer", overrides, tmp_path / "run"))
+    assert metrics["env_steps"] == 40 and metrics["peer"]["total_timesteps"] == 40
+    assert metrics["episodes"] == 4 and len(metrics["episode_returns"]) == 4
+    assert (tmp_path / "run" / "policy.pt").is_file()
+
+
 @pytest.mark.parametrize(
     ("override", "key"),
     [
