@@ -1,20 +1,28 @@
 """Checkpoints of a training run: what they hold (the agent, the env's carrier and generator,
-the counters, every RNG), written atomically (temp file + rename) and loaded with clear errors."""
+the counters, every RNG), written atomically (temp file + rename) and loaded with clear errors.
+
+A checkpoint is data: tensors, numbers, strings and plain containers only, so that it loads with
+`torch.load(weights_only=True)` (no pickled object, no code). The few non-plain items are
+converted on save and back on load: the env's carrier TensorDict (a nested dict of tensors and
+its batch size), numpy's RNG state (its key as an int64 tensor) and python's (lists of ints).
+A checkpoint from someone else's run dir can therefore set numbers, never run code; one that is
+not what it should be is a ConfigError (docs/reliability.md: Trust)."""
 
 from __future__ import annotations
 
 import dataclasses
 import random
+import warnings
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
-from tensordict import TensorDictBase
+from tensordict import TensorDict, TensorDictBase
 
 from rlsmc.errors import ConfigError
 from rlsmc.hparams import flat_config
-from rlsmc.io import atomic_open
+from rlsmc.io import atomic_open, first_line, load_refusal
 
 FILENAME = "checkpoint.pt"
 # What training_state holds and restore_training reads back.
@@ -46,47 +54,65 @@ def training_state(cfg, agent, env, carrier: TensorDictBase, counters, best: dic
         "opt_critic": agent.opt_critic.state_dict(),
         "buffer": _buffer_state(agent.buffer),
         "explore": agent.explore.state_dict(),
-        "carrier": carrier.cpu().clone(),
+        "carrier": _tensordict_data(carrier.cpu().clone()),
         "counters": dataclasses.asdict(counters),
         "best": best,
         "rng": {
             "torch": torch.get_rng_state(),
-            "numpy": np.random.get_state(),
-            "python": random.getstate(),
+            "numpy": _numpy_rng_data(np.random.get_state()),
+            "python": _python_rng_data(random.getstate()),
             "buffer": agent.generator.get_state(),
             "env": env.base_env.rng.get_state(),
         },
     }
 
 
-def restore_training(state: dict, agent, env, counters) -> TensorDictBase:
+def restore_training(
+    state: dict, agent, env, counters, run_dir: str | Path | None = None
+) -> TensorDictBase:
     """Load `state` (training_state's) into the agent, env, counters and RNGs; returns the
-    carrier tensordict the loop continues from."""
-    agent.loss.load_state_dict(state["loss"])
-    agent.opt_actor.load_state_dict(state["opt_actor"])
-    agent.opt_critic.load_state_dict(state["opt_critic"])
-    agent.buffer.load_state_dict(state["buffer"])
-    agent.explore.load_state_dict(state["explore"])
-    for key, value in state["counters"].items():
-        setattr(counters, key, value)
-    rng = state["rng"]
-    torch.set_rng_state(rng["torch"])
-    np.random.set_state(rng["numpy"])
-    random.setstate(rng["python"])
-    agent.generator.set_state(rng["buffer"])
-    env.base_env.rng.set_state(rng["env"])
-    return state["carrier"].to(env.device)
+    carrier tensordict the loop continues from. A state that does not fit this agent (other
+    shapes, missing entries, values of the wrong type) is a ConfigError naming `run_dir`."""
+    try:
+        for key, value in state["counters"].items():
+            _check_counter(counters, key, value)
+            setattr(counters, key, value)
+        _check_best(state["best"], agent.actor.module.state_dict())
+        agent.loss.load_state_dict(state["loss"])
+        agent.opt_actor.load_state_dict(state["opt_actor"])
+        agent.opt_critic.load_state_dict(state["opt_critic"])
+        agent.buffer.load_state_dict(state["buffer"])
+        agent.explore.load_state_dict(state["explore"])
+        carrier = _tensordict_from_data(state["carrier"]).to(env.device)
+        rng = state["rng"]
+        torch.set_rng_state(rng["torch"])
+        np.random.set_state(_numpy_rng_state(rng["numpy"]))
+        random.setstate(_python_rng_state(rng["python"]))
+        agent.generator.set_state(rng["buffer"])
+        env.base_env.rng.set_state(rng["env"])
+    except Exception as err:  # a crafted or foreign state: one line, not a traceback
+        where = f"trainer.resume={run_dir}" if run_dir is not None else "trainer.resume"
+        raise ConfigError(
+            f"{where}: corrupt {FILENAME} (does not fit this run: {type(err).__name__}:"
+            f" {first_line(err, 100)})"
+        ) from None
+    return carrier
 
 
 def check_resumable(saved_config: dict, cfg) -> None:
     """A resumed run must use the checkpoint's configuration (but RESUMABLE_DIFFS)."""
     now = flat_config(cfg)
-    for key, value in saved_config.items():
+    for key in sorted(set(now) | set(saved_config)):
         if key.startswith(RESUMABLE_DIFFS):
             continue
-        if now.get(key) != value:
+        if key not in saved_config:
             raise ConfigError(
-                f"{key}={now.get(key)!r}: differs from the checkpoint's {value!r}; "
+                f"{key}={now[key]!r}: not in the checkpoint's configuration; "
+                "a resumed run must use the same configuration"
+            )
+        if now.get(key) != saved_config[key]:
+            raise ConfigError(
+                f"{key}={now.get(key)!r}: differs from the checkpoint's {saved_config[key]!r}; "
                 "a resumed run must use the same configuration"
             )
 
@@ -115,15 +141,102 @@ def load_checkpoint(run_dir: str | Path) -> dict[str, Any]:
     if not path.is_file():
         raise ConfigError(f"trainer.resume={run_dir}: no {FILENAME} in that run dir")
     try:
-        state = torch.load(path, map_location="cpu", weights_only=False)
-    except Exception as err:  # a truncated or foreign file
-        raise ConfigError(
-            f"trainer.resume={run_dir}: corrupt {FILENAME} ({type(err).__name__})"
-        ) from None
+        with warnings.catch_warnings():  # e.g. torch's note on a TorchScript archive
+            warnings.simplefilter("ignore")
+            state = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as err:  # a truncated file, a foreign pickle, an object that is not data
+        reason = load_refusal(err)
+        if "it names" in reason:  # also what a checkpoint of an older rlsmc gets
+            reason += "; checkpoints of rlsmc before plain-data checkpoints cannot be resumed"
+        raise ConfigError(f"trainer.resume={run_dir}: corrupt {FILENAME} ({reason})") from None
     missing = [k for k in KEYS if not isinstance(state, dict) or k not in state]
     if missing:
         raise ConfigError(
             f"trainer.resume={run_dir}: corrupt {FILENAME} (no {missing[0]!r}; not written by"
             " rlsmc's training)"
         )
+    for key, kind in (("config", dict), ("counters", dict), ("best", dict), ("rng", dict)):
+        if not isinstance(state[key], kind):
+            raise ConfigError(
+                f"trainer.resume={run_dir}: corrupt {FILENAME} ({key!r} is a"
+                f" {type(state[key]).__name__}, not a {kind.__name__})"
+            )
     return state
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _check_counter(counters, key: str, value: Any) -> None:
+    if not hasattr(counters, key):
+        raise KeyError(f"counters.{key}")
+    if isinstance(getattr(counters, key), list):
+        ok = isinstance(value, list) and all(_is_number(v) for v in value)
+    else:
+        ok = value is None or _is_number(value)
+    if not ok:
+        raise TypeError(f"counters.{key}: {type(value).__name__} is not a number")
+
+
+def _check_best(best: dict, actor: dict) -> None:
+    """`best` holds nothing or the weights of this very actor ({"actor": state dict})."""
+    if set(best) - {"actor"}:
+        raise KeyError(f"best.{sorted(set(best) - {'actor'})[0]}")
+    weights = best.get("actor", actor)
+    same = isinstance(weights, dict) and set(weights) == set(actor)
+    for k, want in actor.items() if same else ():
+        got = weights[k]
+        same = same and isinstance(got, torch.Tensor) and got.shape == want.shape
+        same = same and got.dtype == want.dtype
+    if not same:
+        raise ValueError("best.actor: not the weights of this run's actor")
+
+
+# -- the non-plain items, as plain data and back -------------------------------------------------
+def _tensordict_data(td: TensorDictBase) -> dict:
+    """A TensorDict as its batch size and a nested dict of tensors."""
+    return {"batch_size": list(td.batch_size), "tensors": td.to_dict()}
+
+
+def _tensordict_from_data(data: dict) -> TensorDictBase:
+    return TensorDict(data["tensors"], batch_size=list(data["batch_size"]), device="cpu")
+
+
+def _numpy_rng_data(state: tuple) -> dict:
+    """np.random.get_state(): ('MT19937', uint32 key[624], pos, has_gauss, cached_gaussian)."""
+    name, key, pos, has_gauss, cached = state
+    return {
+        "bit_generator": str(name),
+        "key": torch.from_numpy(np.asarray(key, dtype=np.int64)),
+        "pos": int(pos),
+        "has_gauss": int(has_gauss),
+        "cached_gaussian": float(cached),
+    }
+
+
+def _numpy_rng_state(data: dict) -> tuple:
+    key = data["key"]
+    if not isinstance(key, torch.Tensor) or key.dtype != torch.int64 or key.ndim != 1:
+        raise TypeError("rng.numpy.key: must be a 1-d int64 tensor")
+    return (
+        str(data["bit_generator"]),
+        key.numpy().astype(np.uint32),
+        int(data["pos"]),
+        int(data["has_gauss"]),
+        float(data["cached_gaussian"]),
+    )
+
+
+def _python_rng_data(state: tuple) -> dict:
+    """random.getstate(): (version, 625 ints, gauss_next)."""
+    version, internal, gauss_next = state
+    return {"version": int(version), "internal": list(internal), "gauss_next": gauss_next}
+
+
+def _python_rng_state(data: dict) -> tuple:
+    internal = data["internal"]
+    if not isinstance(internal, list) or not all(type(v) is int for v in internal):
+        raise TypeError("rng.python.internal: must be a list of ints")
+    gauss = data["gauss_next"]
+    return (int(data["version"]), tuple(internal), None if gauss is None else float(gauss))

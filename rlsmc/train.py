@@ -92,7 +92,7 @@ def train(cfg: DictConfig) -> dict:
     best: dict[str, dict] = {}  # the actor weights that scored counters.best_rms_e1
     td = env.reset()
     if resume is not None:
-        td = restore_training(resume, agent, env, counters)
+        td = restore_training(resume, agent, env, counters, cfg.trainer.resume)
         best.update(resume["best"])
     logger = Logger(cfg.logger, out, purge_step=counters.env_steps if resume else None)
     if resume is None:
