@@ -1,8 +1,11 @@
 """Run an exported policy on its plant in a plain numpy loop: no torchrl, no rlsmc.
 
-    python examples/run_exported_policy.py <run dir> [--backend onnx|torchscript] [--x0 2 -1]
+    python examples/run_exported_policy.py <run dir> [--backend onnx|torch] [--x0 2 -1]
 
 The run dir is a training run's (policy.onnx or policy.pt, policy.json, .hydra/config.yaml).
+Backends: onnx (onnxruntime on policy.onnx) or torch (policy.pt's tensors, loaded with
+torch.load(weights_only=True), through the forward pass docs/policy-format.md describes,
+written out below in plain torch). Every file is read as data: no code comes from the run dir.
 The loop follows docs/physics.md: ts = env.ts, env.substeps RK4 steps per sample, the nominal
 SMC û recomputed at every substep on both plants, the policy's u1 held over the sample, u =
 û(t, x) + u1 on the original plant. Prints RMS e1 (and --json: the metrics as JSON).
@@ -52,7 +55,7 @@ def reference(cfg: dict, t: float, order: int) -> np.ndarray:
     return np.array(y)
 
 
-def load_policy(run: Path, backend: str):
+def load_policy(run: Path, backend: str, meta: dict):
     if backend == "onnx":
         import onnxruntime
 
@@ -60,14 +63,44 @@ def load_policy(run: Path, backend: str):
         return lambda obs: float(session.run(None, {"observation": obs[None]})[0][0, 0])
     import torch
 
-    module = torch.jit.load(str(run / "policy.pt"))
-    return lambda obs: float(module(torch.from_numpy(obs[None]))[0, 0])
+    weights = torch.load(run / "policy.pt", map_location="cpu", weights_only=True)
+    forward = torch_forward(weights, meta["network"])
+    return lambda obs: float(forward(torch.from_numpy(obs[None]))[0, 0])
+
+
+def torch_forward(weights: dict, net: dict):
+    """The actor of policy.json "network": the trunk's Linear layers in order (trunk.0.<i>: the
+    hidden layers, each followed by ReLU; trunk.1, trunk.2: linear), then for SMCActor the SMC
+    head u1 = −r − μ·sign(σ), μ = mu_scale·squash(μ_raw), σ = Σ surface_i · obs[e_index_i]."""
+    import torch
+    import torch.nn.functional as F
+
+    layers = sorted(
+        (k.removesuffix(".weight") for k in weights if k.endswith(".weight")),
+        key=lambda name: [int(i) for i in name.split(".")[1:]],  # trunk.0.0 < trunk.0.2 < trunk.1
+    )
+
+    def forward(obs):
+        h = obs
+        for name in layers:
+            h = F.linear(h, weights[f"{name}.weight"], weights[f"{name}.bias"])
+            if name.startswith("trunk.0."):
+                h = torch.relu(h)
+        if net["class"] == "MLPActor":
+            return h
+        r, mu_raw = h[..., 0:1], h[..., 1:2]
+        squash = torch.tanh if net["squash"] == "tanh" else torch.sigmoid
+        mu = float(net["mu_scale"]) * squash(mu_raw)
+        sigma = (obs.index_select(-1, weights["e_index"]) * weights["surface"]).sum(-1, True)
+        return -r - mu * torch.sign(sigma)
+
+    return forward
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("run_dir", type=Path)
-    parser.add_argument("--backend", choices=("onnx", "torchscript"), default="onnx")
+    parser.add_argument("--backend", choices=("onnx", "torch"), default="onnx")
     parser.add_argument("--x0", type=float, nargs="+", default=None, help="default: env.x0")
     parser.add_argument("--horizon", type=int, default=None, help="default: env.horizon")
     parser.add_argument("--json", action="store_true")
@@ -86,7 +119,7 @@ def main(argv=None) -> int:
     n = len(a)
     mu, ts, substeps = float(smc["mu"]), float(env["ts"]), int(env["substeps"])
     h = ts / substeps
-    policy = load_policy(args.run_dir, args.backend)
+    policy = load_policy(args.run_dir, args.backend, meta)
 
     def u_hat(t, x):  # the nominal SMC on the model (paper eq. 6-7 with Remark 2)
         y = reference(cfg["reference"], t, n)

@@ -10,6 +10,7 @@ import pytest
 import torch
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
+from rlsmc.policy_io import load_policy
 from rlsmc.train import train
 
 EPISODES = 12
@@ -60,9 +61,9 @@ def test_training_survives_a_diverging_plant(case, make_cfg, tmp_path):
     counts = [e.value for e in acc.Scalars("train/diverged_episodes")]
     assert counts == [float(i) for i in range(1, EPISODES + 1)]
 
-    ckpt = torch.load(run / "checkpoint.pt", weights_only=False)
+    ckpt = torch.load(run / "checkpoint.pt", weights_only=True)
     for part in ("loss", "opt_actor", "opt_critic", "explore", "buffer", "carrier"):
-        tensors = list(_floats(ckpt[part] if part != "carrier" else ckpt[part].to_dict()))
+        tensors = list(_floats(ckpt[part]))
         assert tensors, part
         for where, t in tensors:
             assert torch.isfinite(t).all(), f"{part}{where}"
@@ -72,5 +73,5 @@ def test_training_survives_a_diverging_plant(case, make_cfg, tmp_path):
     bound = cfg.env.divergence_bound
     assert storage["next.observation"][:held].abs().max() <= 2 * bound  # e = x - x̂, |x| <= bound
 
-    policy = torch.jit.load(str(run / "policy.pt"))
+    policy, _ = load_policy(run, list(cfg.env.features))
     assert torch.isfinite(policy(torch.randn(64, 2) * 100)).all()

@@ -1,5 +1,6 @@
-"""The exported policy: ONNX parity with the module and TorchScript (onnxruntime, ≤ 1e-5), and
-the standalone numpy example reproducing the pipeline's own evaluation."""
+"""The exported policy: ONNX parity with the module and with policy.pt as rlsmc loads it
+(onnxruntime, ≤ 1e-5), and the standalone numpy example reproducing the pipeline's own
+evaluation with either backend."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ import pytest
 import torch
 
 from rlsmc.agent.networks import SMCActor
-from rlsmc.policy_io import export_onnx
+from rlsmc.policy_io import export_onnx, load_policy
 
 from .conftest import ROOT
 
@@ -64,18 +65,18 @@ def run_dir(tmp_path_factory) -> Path:
     return out
 
 
-def test_training_writes_onnx_next_to_torchscript(run_dir):
+def test_training_writes_onnx_next_to_the_weights(run_dir):
     meta = json.loads((run_dir / "policy.json").read_text())
     assert meta["onnx"] == "policy.onnx" and meta["features"] == FEATURES
     session = ort.InferenceSession(str(run_dir / "policy.onnx"))
-    scripted = torch.jit.load(str(run_dir / "policy.pt"))
+    policy, _ = load_policy(run_dir, FEATURES)
     obs = _observations(256, meta["obs_dim"])
     got = session.run(None, {"observation": obs})[0]
-    want = scripted(torch.from_numpy(obs)).detach().numpy()
+    want = policy(torch.from_numpy(obs)).numpy()
     assert np.abs(got - want).max() <= 1e-5
 
 
-@pytest.mark.parametrize("backend", ["onnx", "torchscript"])
+@pytest.mark.parametrize("backend", ["onnx", "torch"])
 def test_standalone_example_reproduces_the_pipelines_evaluation(run_dir, backend):
     """The numpy loop (no torchrl, no rlsmc) gives the RMS e the pipeline measured from env.x0."""
     example = ROOT / "examples" / "run_exported_policy.py"

@@ -24,6 +24,7 @@ from rlsmc.agent.update import Updater
 from rlsmc.build import make_loop, make_physics
 from rlsmc.env import make_env
 from rlsmc.errors import ConfigError
+from rlsmc.policy_io import load_policy
 from rlsmc.train import train
 
 from .test_train import TINY
@@ -180,8 +181,9 @@ def test_learned_baseline_trains_end_to_end(make_cfg, overrides, tmp_path):
     assert all(v is not None for v in metrics["final"]["train_start"]["rms_e"])
     meta = json.loads((out / "policy.json").read_text())
     assert meta["actor"] == cfg.actor.name
-    scripted = torch.jit.load(str(out / "policy.pt"))
-    assert scripted(torch.zeros(3, meta["obs_dim"])).shape == (3, 1)
+    policy, _ = load_policy(out, list(cfg.env.features))
+    assert type(policy).__name__ == meta["network"]["class"]
+    assert policy(torch.zeros(3, meta["obs_dim"])).shape == (3, 1)
     if overrides == ["loss=td3"]:
         # env steps 8..12 give 12 − 8 + 1 = 5 updates; the actor moves at updates 0, 2, 4
         assert metrics["updates"] == 2 * 6 - 8 + 1

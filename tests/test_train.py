@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 import torch
 
+from rlsmc.policy_io import load_policy
 from rlsmc.train import train
 
 from .conftest import CONF, ROOT
@@ -82,8 +83,9 @@ def test_smoke_writes_metrics_policy_and_events(smoke_run):
 
 
 def test_exported_policy_matches_module(smoke_run):
-    ckpt = torch.load(smoke_run / "checkpoint.pt", weights_only=False)
-    scripted = torch.jit.load(str(smoke_run / "policy.pt"))
+    ckpt = torch.load(smoke_run / "checkpoint.pt", weights_only=True)  # plain data only
+    exported, meta = load_policy(smoke_run, ["e"])
+    assert meta["format"] == "state_dict" and meta["network"]["class"] == "SMCActor"
     from rlsmc.agent.networks import SMCActor
 
     actor = SMCActor(2, [0, 1], [1.0, 1.0], [16, 16], 8, "tanh", 1.0)
@@ -94,8 +96,8 @@ def test_exported_policy_matches_module(smoke_run):
     }
     actor.load_state_dict(params, strict=False)
     obs = torch.randn(512, 2) * 2
-    torch.testing.assert_close(scripted(obs), actor(obs), rtol=0, atol=1e-6)
-    assert scripted(obs).shape == (512, 1)
+    torch.testing.assert_close(exported(obs), actor(obs), rtol=0, atol=0)
+    assert exported(obs).shape == (512, 1)
 
 
 def test_evaluate_reloads_a_trained_policy(smoke_run, tmp_path):
@@ -147,7 +149,7 @@ def test_same_seed_same_returns_and_weights(make_cfg, tmp_path):
     assert runs[0]["episode_returns"] == runs[1]["episode_returns"]
     assert runs[0]["final"] == runs[1]["final"]
     w = [
-        torch.load(tmp_path / f"r{i}" / "checkpoint.pt", weights_only=False)["loss"]
+        torch.load(tmp_path / f"r{i}" / "checkpoint.pt", weights_only=True)["loss"]
         for i in range(2)
     ]
     for key in w[0]:

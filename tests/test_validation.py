@@ -12,11 +12,13 @@ import pytest
 import torch
 from hydra import compose, initialize_config_dir
 
+from rlsmc.agent.networks import SMCActor
 from rlsmc.cli import run
 from rlsmc.errors import ConfigError
 from rlsmc.evaluate_run import SCHEMA as EVALUATE
 from rlsmc.evaluate_run import evaluate
 from rlsmc.plants import PLANTS
+from rlsmc.policy_io import save_policy
 from rlsmc.reference import REFERENCES
 from rlsmc.schema import TRAIN, dataclass_node, validate_config
 from rlsmc.train import train
@@ -137,8 +139,8 @@ def test_corrupt_or_foreign_checkpoint(content, tmp_path):
 def test_corrupt_policy_run_dir(broken, tmp_path):
     old = tmp_path / "old"
     old.mkdir()
-    torch.jit.save(torch.jit.script(torch.nn.Linear(2, 1)), str(old / "policy.pt"))
-    (old / "policy.json").write_text('{"features": ["e"]}')
+    actor = SMCActor(2, [0, 1], [1.0, 1.0], [4], 2, "tanh", 1.0)
+    save_policy(old, actor, torch.zeros(2, 2), {"features": ["e"], "obs_dim": 2})
     if broken == "json_list":
         (old / "policy.json").write_text("[1, 2]")
     else:

@@ -1,4 +1,8 @@
-"""The paper's actor (SMC-structured head, Fig. 1) and two-branch critic (Sec. V)."""
+"""The paper's actor (SMC-structured head, Fig. 1) and two-branch critic (Sec. V).
+
+Each actor keeps the arguments it was built with in `spec` ({"class": ..., **arguments}, plain
+JSON): an exported policy is its state dict plus this spec (policy.json "network"), rebuilt by
+`actor_from_spec` (docs/policy-format.md)."""
 
 from __future__ import annotations
 
@@ -62,6 +66,16 @@ class SMCActor(nn.Module):
         self.head = SMCHead(squash, mu_scale)
         self.register_buffer("e_index", torch.tensor(list(e_index), dtype=torch.long))
         self.register_buffer("surface", torch.tensor(list(surface), dtype=torch.float32))
+        self.spec = {
+            "class": "SMCActor",
+            "obs_dim": int(obs_dim),
+            "e_index": [int(i) for i in e_index],
+            "surface": [float(a) for a in surface],
+            "hidden": [int(h) for h in hidden],
+            "linear": int(linear),
+            "squash": str(squash),
+            "mu_scale": float(mu_scale),
+        }
 
     def sigma(self, obs: Tensor) -> Tensor:
         return (obs.index_select(-1, self.e_index) * self.surface).sum(-1, keepdim=True)
@@ -80,9 +94,24 @@ class MLPActor(nn.Module):
             nn.Linear(hidden[-1] if hidden else obs_dim, linear),
             nn.Linear(linear, 1),
         )
+        self.spec = {
+            "class": "MLPActor",
+            "obs_dim": int(obs_dim),
+            "hidden": [int(h) for h in hidden],
+            "linear": int(linear),
+        }
 
     def forward(self, obs: Tensor) -> Tensor:
         return self.trunk(obs)
+
+
+ACTOR_CLASSES: dict[str, type[nn.Module]] = {"SMCActor": SMCActor, "MLPActor": MLPActor}
+
+
+def actor_from_spec(spec: dict) -> nn.Module:
+    """The actor an actor's `spec` describes (fresh weights; the caller loads its state dict)."""
+    params = {k: v for k, v in spec.items() if k != "class"}
+    return ACTOR_CLASSES[spec["class"]](**params)
 
 
 class TwoBranchCritic(nn.Module):
