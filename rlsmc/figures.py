@@ -16,19 +16,20 @@ an evaluation run with its `controller`.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
 import matplotlib.pyplot as plt
+import yaml
 from omegaconf import DictConfig, OmegaConf, open_dict
+from omegaconf.errors import OmegaConfBaseException
 
 from rlsmc.build import make_loop, make_physics
 from rlsmc.errors import ConfigError
 from rlsmc.evaluate import Controller, rollout_starts, zero_policy
-from rlsmc.io import atomic_open, write_json
+from rlsmc.io import atomic_open, first_line, read_json, write_json
 from rlsmc.plots import (
     closed_loop_figure,
     mismatch_figure,
@@ -109,7 +110,7 @@ def run_config(run_dir: Path, overrides: Sequence[str] = ()) -> DictConfig:
     path = run_dir / ".hydra" / "config.yaml"
     if not path.is_file():
         raise ConfigError(f"{run_dir}: no .hydra/config.yaml there (not a run dir)")
-    cfg = OmegaConf.load(path)
+    cfg = load_config(path)
     with open_dict(cfg):
         if "figures" not in cfg:
             cfg.figures = OmegaConf.load(CONF / "figures" / "default.yaml")
@@ -118,6 +119,24 @@ def run_config(run_dir: Path, overrides: Sequence[str] = ()) -> DictConfig:
         return OmegaConf.merge(cfg, OmegaConf.from_dotlist(list(overrides)))
     except Exception as err:  # an unknown key or a bad value type in an override
         raise ConfigError(f"{' '.join(overrides)}: {str(err).splitlines()[0]}") from None
+
+
+def load_config(path: Path) -> DictConfig:
+    """A run's saved config (YAML through OmegaConf's loader, a yaml.SafeLoader: a
+    `!!python/...` tag is an error, not a call); not a mapping, or unreadable: ConfigError."""
+    try:
+        cfg = OmegaConf.load(path)
+    except (OSError, UnicodeDecodeError, yaml.YAMLError, OmegaConfBaseException) as err:
+        raise ConfigError(f"{path}: unreadable YAML ({first_line(err)})") from None
+    if not isinstance(cfg, DictConfig):
+        raise ConfigError(f"{path}: not a config (a YAML mapping)")
+    return cfg
+
+
+def _numbers(values) -> bool:
+    return isinstance(values, list) and all(
+        isinstance(v, int | float) and not isinstance(v, bool) for v in values
+    )
 
 
 def run_controller(cfg: DictConfig, run_dir: Path) -> Controller:
@@ -147,7 +166,10 @@ def figures_for_runs(
         cfg = run_config(run, overrides)
         returns = None
         if (run / "metrics.json").is_file():
-            returns = json.loads((run / "metrics.json").read_text()).get("episode_returns")
+            metrics = read_json(run / "metrics.json")
+            returns = metrics.get("episode_returns") if isinstance(metrics, dict) else None
+            if returns is not None and not _numbers(returns):
+                raise ConfigError(f"{run / 'metrics.json'}: episode_returns is not a number list")
         if returns:
             all_returns.append(returns)
         paths = write_figures(cfg, run_controller(cfg, run), run / "figures", returns)

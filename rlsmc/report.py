@@ -19,7 +19,6 @@ import argparse
 import csv
 import io
 import itertools
-import json
 import math
 import os
 import re
@@ -28,9 +27,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import yaml
-
-from rlsmc.io import atomic_open
+from rlsmc.errors import ConfigError
+from rlsmc.io import atomic_open, read_json, read_yaml
 
 IGNORED = ("seed", "trainer.resume", "trainer.progress", "debug")  # do not change the result
 FIRST_STARTS = ("train_start", "generalisation")
@@ -92,7 +90,9 @@ def _override_key(override: str) -> str:
 
 def configuration(job: Path) -> tuple[str, str]:
     """(script, label) of a job: overrides minus IGNORED and hydra.*, sorted."""
-    overrides = yaml.safe_load((job / ".hydra" / "overrides.yaml").read_text()) or []
+    overrides = read_yaml(job / ".hydra" / "overrides.yaml") or []
+    if not isinstance(overrides, list) or not all(isinstance(o, str) for o in overrides):
+        raise ConfigError(f"{job / '.hydra' / 'overrides.yaml'}: not a list of overrides")
     kept = sorted(
         o
         for o in overrides
@@ -101,8 +101,18 @@ def configuration(job: Path) -> tuple[str, str]:
     script = "?"
     hydra_yaml = job / ".hydra" / "hydra.yaml"
     if hydra_yaml.is_file():
-        script = str(yaml.safe_load(hydra_yaml.read_text())["hydra"]["job"]["name"])
+        hydra = read_yaml(hydra_yaml)
+        try:
+            script = str(hydra["hydra"]["job"]["name"])
+        except (TypeError, KeyError):
+            raise ConfigError(f"{hydra_yaml}: no hydra.job.name") from None
     return script, f"{script}: {' '.join(kept) or '(defaults)'}"
+
+
+def _mapping(value, path: Path) -> dict:
+    if not isinstance(value, dict):
+        raise ConfigError(f"{path}: not a JSON object")
+    return value
 
 
 def _first(values) -> float | None:
@@ -138,17 +148,18 @@ def collect(paths: Sequence[Path]) -> tuple[list[Run], list[Failure], Path]:
     for job in jobs:
         name = os.path.relpath(job.resolve(), root)
         if (job / "failure.json").is_file():
-            info = json.loads((job / "failure.json").read_text())
+            info = _mapping(read_json(job / "failure.json"), job / "failure.json")
             failures.append(Failure(name, f"{info.get('error', '?')}: {info.get('message', '')}"))
             continue
         if not (job / "metrics.json").is_file():
             failures.append(Failure(name, "no metrics.json (unfinished or killed)"))
             continue
-        metrics = json.loads((job / "metrics.json").read_text())
+        metrics = _mapping(read_json(job / "metrics.json"), job / "metrics.json")
         script, label = configuration(job)
         seed = metrics.get("seed")
         if seed is None and (job / ".hydra" / "config.yaml").is_file():
-            seed = yaml.safe_load((job / ".hydra" / "config.yaml").read_text()).get("seed")
+            config = read_yaml(job / ".hydra" / "config.yaml")
+            seed = config.get("seed") if isinstance(config, dict) else None
         runs.append(Run(name, job, script, label, seed, run_values(metrics)))
     return runs, failures, root
 
@@ -395,6 +406,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             into = parse_into(ns.into)
         except ValueError as err:
             return _error(f"--into {ns.into!r}: {err}")
-    written = report(ns.paths, ns.out, columns, into)
+    try:
+        written = report(ns.paths, ns.out, columns, into)
+    except ConfigError as err:  # a run dir's file that is not what it should be
+        return _error(str(err))
     sys.stdout.write(written["report.md"].read_text())
     return 0
