@@ -12,9 +12,10 @@ from pathlib import Path
 import pytest
 import torch
 
+from rlsmc.agent.networks import layer_spec
 from rlsmc.runtime.errors import ConfigError
 from rlsmc.sim.physics import make_loop, make_physics
-from rlsmc.training.peer_actor import layer_spec, peer_actor
+from rlsmc.training.peer_actor import peer_actor
 from rlsmc.training.peers import make_model, sample_budget, train_peer
 
 from .conftest import ROOT, compose_config
@@ -52,7 +53,7 @@ def test_exported_actor_is_sb3s_deterministic_action(algo):
     torch.testing.assert_close(u1, torch.as_tensor(expected), rtol=0, atol=1e-5)
     assert float(u1.max()) > 7.0 and float(u1.min()) < -7.0 and float(u1.abs().max()) <= 7.5
     widths = {"td3": [[2, 400], [400, 300], [300, 1]], "sac": [[2, 256], [256, 256], [256, 1]]}
-    spec = layer_spec(module)
+    spec = layer_spec(module.net)
     assert [s["linear"] for s in spec if "linear" in s] == widths[algo]  # SB3's default net_arch
     assert spec[-1] == {"activation": "tanh"}
 

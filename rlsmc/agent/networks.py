@@ -1,4 +1,8 @@
-"""The paper's actor (SMC-structured head, Fig. 1) and two-branch critic (Sec. V)."""
+"""The paper's actor (SMC-structured head, Fig. 1) and two-branch critic (Sec. V).
+
+Each actor keeps the arguments it was built with in `spec` ({"class": ..., **arguments}, plain
+JSON): an exported policy is its state dict plus this spec (policy.json "network"), rebuilt by
+`actor_from_spec` (docs/policy-format.md)."""
 
 from __future__ import annotations
 
@@ -62,6 +66,16 @@ class SMCActor(nn.Module):
         self.head = SMCHead(squash, mu_scale)
         self.register_buffer("e_index", torch.tensor(list(e_index), dtype=torch.long))
         self.register_buffer("surface", torch.tensor(list(surface), dtype=torch.float32))
+        self.spec = {
+            "class": "SMCActor",
+            "obs_dim": int(obs_dim),
+            "e_index": [int(i) for i in e_index],
+            "surface": [float(a) for a in surface],
+            "hidden": [int(h) for h in hidden],
+            "linear": int(linear),
+            "squash": str(squash),
+            "mu_scale": float(mu_scale),
+        }
 
     def sigma(self, obs: Tensor) -> Tensor:
         return (obs.index_select(-1, self.e_index) * self.surface).sum(-1, keepdim=True)
@@ -80,9 +94,80 @@ class MLPActor(nn.Module):
             nn.Linear(hidden[-1] if hidden else obs_dim, linear),
             nn.Linear(linear, 1),
         )
+        self.spec = {
+            "class": "MLPActor",
+            "obs_dim": int(obs_dim),
+            "hidden": [int(h) for h in hidden],
+            "linear": int(linear),
+        }
 
     def forward(self, obs: Tensor) -> Tensor:
         return self.trunk(obs)
+
+
+def layer_spec(net: nn.Sequential) -> list[dict]:
+    """The layers of a Sequential of Linear / ReLU / Tanh in order ({"linear": [in, out]} or
+    {"activation": "relu" | "tanh"}): what rebuilds it from a weights-only state dict."""
+    spec = []
+    for layer in net:
+        if isinstance(layer, nn.Linear):
+            spec.append({"linear": [layer.in_features, layer.out_features]})
+        elif isinstance(layer, nn.ReLU | nn.Tanh):
+            spec.append({"activation": type(layer).__name__.lower()})
+        else:
+            raise TypeError(f"layer_spec: unexpected layer {layer!r}")
+    return spec
+
+
+class SequentialActor(nn.Module):
+    """u1 = clamp(low + (a + 1)(high − low)/2, low, high), a = net(obs) ∈ [−1, 1]: an actor of
+    another library acting in [−1, 1] (Stable-Baselines3's TD3/SAC, rlsmc/training/peers.py);
+    `net` is a Sequential of Linear / ReLU / Tanh layers, given or built from `layers`."""
+
+    def __init__(
+        self,
+        obs_dim: int,
+        layers: Sequence[dict],
+        low: float,
+        high: float,
+        net: nn.Sequential | None = None,
+    ) -> None:
+        super().__init__()
+        if net is None:
+            acts = {"relu": nn.ReLU, "tanh": nn.Tanh}
+            built = [
+                nn.Linear(*layer["linear"]) if "linear" in layer else acts[layer["activation"]]()
+                for layer in layers
+            ]
+            net = nn.Sequential(*built)
+        self.net = net
+        self.register_buffer("low", torch.tensor([float(low)]))
+        self.register_buffer("high", torch.tensor([float(high)]))
+        self.spec = {
+            "class": "SequentialActor",
+            "obs_dim": int(obs_dim),
+            "layers": layer_spec(net),
+            "low": float(low),
+            "high": float(high),
+        }
+
+    def forward(self, obs: Tensor) -> Tensor:
+        a = self.net(obs)
+        u1 = self.low + 0.5 * (a + 1.0) * (self.high - self.low)
+        return torch.minimum(torch.maximum(u1, self.low), self.high)
+
+
+ACTOR_CLASSES: dict[str, type[nn.Module]] = {
+    "SMCActor": SMCActor,
+    "MLPActor": MLPActor,
+    "SequentialActor": SequentialActor,
+}
+
+
+def actor_from_spec(spec: dict) -> nn.Module:
+    """The actor an actor's `spec` describes (fresh weights; the caller loads its state dict)."""
+    params = {k: v for k, v in spec.items() if k != "class"}
+    return ACTOR_CLASSES[spec["class"]](**params)
 
 
 class TwoBranchCritic(nn.Module):

@@ -25,7 +25,7 @@ PACKAGES = {
     "omegaconf": "omegaconf",
     "numpy": "numpy",
 }
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 
 def package_version(name: str) -> str | None:

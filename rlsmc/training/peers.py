@@ -32,7 +32,7 @@ from rlsmc.runtime.machine import machine_info
 from rlsmc.runtime.provenance import job_overrides, package_version
 from rlsmc.sim.observation import observation_layout
 from rlsmc.sim.physics import make_loop, make_physics
-from rlsmc.training.peer_actor import layer_spec, peer_actor
+from rlsmc.training.peer_actor import peer_actor
 
 # The trainer's evaluation, so a peer's final.<start> are computed exactly as ours.
 from rlsmc.training.trainer import Counters, _eval_starts, _evaluate
@@ -232,7 +232,6 @@ def export_peer_policy(out: Path, module, cfg: DictConfig, order: int) -> None:
         "surface": [float(a) for a in cfg.smc.surface],
         "ts": float(cfg.env.ts),
         "forward": "forward(obs: Tensor[B, obs_dim] float32) -> Tensor[B, 1] (u1)",
-        "layers": layer_spec(module),
         "action_bound": [float(module.low), float(module.high)],
         "action_map": "u1 = clamp(low + (net(obs) + 1)(high − low)/2, low, high)",
     }
