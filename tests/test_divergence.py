@@ -1,15 +1,18 @@
 """Divergence: a violently mismatched plant blows up in every episode; each such episode ends,
 is counted (metrics.json and TensorBoard), and nothing non-finite reaches the replay buffer, the
-weights or the optimisers; training runs to the end."""
+weights or the optimisers; training runs to the end. Each diverged episode is announced on stderr
+(the first few, then a count)."""
 
 from __future__ import annotations
 
 import json
+import re
 
 import pytest
 import torch
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
+from rlsmc.training.divergence import SHOWN
 from rlsmc.training.trainer import train
 
 EPISODES = 12
@@ -41,10 +44,18 @@ def _floats(obj, where=""):
             yield from _floats(v, f"{where}[{i}]")
 
 
+WARNING = re.compile(
+    r"rlsmc: warning: episode (\d+) \(env copy (\d+)\) diverged at step (\d+) "
+    r"\(state not finite or \|x\| > env\.divergence_bound=(\S+)\); the transition was "
+    r"stored finite"
+)
+
+
 @pytest.mark.parametrize("case", list(CASES))
-def test_training_survives_a_diverging_plant(case, make_cfg, tmp_path):
+def test_training_survives_a_diverging_plant(case, make_cfg, tmp_path, capsys):
     cfg = make_cfg("+exp=smoke", f"trainer.episodes={EPISODES}", *CASES[case])
     metrics = train(cfg)
+    err = capsys.readouterr().err.splitlines()
     run = tmp_path / "run"
 
     assert metrics["episodes"] == EPISODES
@@ -74,3 +85,37 @@ def test_training_survives_a_diverging_plant(case, make_cfg, tmp_path):
 
     policy = torch.jit.load(str(run / "policy.pt"))
     assert torch.isfinite(policy(torch.randn(64, 2) * 100)).all()
+
+    # announced: the first SHOWN episodes one line each, then that the rest are counted
+    warnings = [line for line in err if line.startswith("rlsmc: warning:")]
+    assert len(warnings) == SHOWN + 2
+    steps = []
+    for k, line in enumerate(warnings[:SHOWN]):
+        found = WARNING.fullmatch(line)
+        assert found, line
+        episode, copy, step, bound = found.groups()
+        assert (int(episode), int(copy), float(bound)) == (k + 1, 0, cfg.env.divergence_bound)
+        steps.append(int(step))
+    if case == "nan_at_once":  # NaN within the first sample
+        assert steps == [1] * SHOWN
+    if case == "nan_mid_episode":  # finite for two samples, NaN inside the third
+        assert steps == [3] * SHOWN
+    assert warnings[SHOWN] == "rlsmc: warning: further diverged episodes are counted, not shown"
+    assert warnings[-1] == (
+        f"rlsmc: warning: {EPISODES - SHOWN} more episodes diverged ({EPISODES} in all; "
+        "metrics.json: diverged_episodes)"
+    )
+
+
+def test_each_env_copy_and_episode_is_named(make_cfg, capsys):
+    """Three copies diverge in the same first sample: episodes 1-3 are copies 0-2."""
+    cfg = make_cfg("+exp=smoke", "trainer.episodes=3", "env.batch_size=3", *CASES["nan_at_once"])
+    train(cfg)
+    found = [WARNING.fullmatch(line) for line in capsys.readouterr().err.splitlines()]
+    named = [tuple(int(v) for v in m.groups()[:3]) for m in found if m]
+    assert named == [(1, 0, 1), (2, 1, 1), (3, 2, 1)]
+
+
+def test_a_run_that_does_not_diverge_warns_nothing(make_cfg, capsys):
+    train(make_cfg("+exp=smoke", "trainer.episodes=2"))
+    assert "warning" not in capsys.readouterr().err

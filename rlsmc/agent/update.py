@@ -1,6 +1,9 @@
-"""One gradient update of the actor-critic (DDPG or TD3) from a sampled batch."""
+"""One gradient update of the actor-critic (DDPG or TD3) from a sampled batch, and the replay
+update that the trainer and the benchmarks both run (sample, update, count)."""
 
 from __future__ import annotations
+
+from typing import Protocol
 
 import torch
 from tensordict import TensorDictBase
@@ -64,3 +67,27 @@ class Updater:
             self.opt_actor.step()
             self.target_updater.step()
         return {k: v.item() for k, v in losses.items()}
+
+
+class UpdateCounts(Protocol):
+    """What replay_update counts in (the trainer's Counters, the benchmarks' agent)."""
+
+    updates: int
+    skipped_updates: int
+
+
+def replay_update(
+    updater: Updater,
+    buffer,
+    counts: UpdateCounts,
+    device: torch.device | str = "cpu",
+) -> dict[str, float]:
+    """One update of Algorithm 1: a batch sampled from the replay `buffer` (moved to `device`)
+    and `updater` as the `counts.updates`-th update. Its losses back, and `counts.updates` moves
+    on; a non-finite loss changes nothing, counts in `counts.skipped_updates` and gives {}."""
+    result = updater(buffer.sample().to(device), counts.updates)
+    if result is None:
+        counts.skipped_updates += 1
+        return {}
+    counts.updates += 1
+    return result

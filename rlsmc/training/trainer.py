@@ -8,8 +8,8 @@ boundaries counted over all copies.
 
 from __future__ import annotations
 
-import dataclasses
 import random
+import sys
 import time
 from pathlib import Path
 
@@ -21,18 +21,12 @@ from torchrl.envs import InitTracker, TransformedEnv
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from rlsmc.agent.factory import STORED_KEYS, build_agent
+from rlsmc.agent.update import replay_update
 from rlsmc.config.schema import validate_config
 from rlsmc.evaluation.policy_io import export_run_policy
-from rlsmc.evaluation.rollout import (
-    Controller,
-    make_tolerances,
-    rollout_starts,
-    start_metrics,
-    write_evaluation,
-    zero_policy,
-)
+from rlsmc.evaluation.rollout import Controller, make_tolerances, rollout_starts, zero_policy
 from rlsmc.reporting.figures import write_figures
-from rlsmc.reporting.plots import closed_loop_figure, returns_figure
+from rlsmc.reporting.plots import returns_figure
 from rlsmc.runtime.errors import ConfigError
 from rlsmc.runtime.hparams import hparam_metrics, run_hparams
 from rlsmc.runtime.io import write_json
@@ -47,193 +41,233 @@ from rlsmc.training.checkpoint import (
     save_checkpoint,
     training_state,
 )
+from rlsmc.training.divergence import DivergenceWarnings
 from rlsmc.training.env import make_env
-
-
-@dataclasses.dataclass
-class Counters:
-    episodes: int = 0
-    env_steps: int = 0
-    updates: int = 0
-    skipped_updates: int = 0
-    diverged_episodes: int = 0
-    episodes_to_threshold: int | None = None
-    best_rms_e1: float = float("inf")  # best deterministic RMS e1 from the training start
-    best_episode: int | None = None
-    wall_time_s: float = 0.0
-    returns: list[float] = dataclasses.field(default_factory=list)
+from rlsmc.training.periodic_eval import eval_starts, evaluate_policy
+from rlsmc.training.progress import Counters, progress_bar, time_scalars
 
 
 def train(cfg: DictConfig) -> dict:
     """Train DDPG on the coupled plants; returns (and writes) the final metrics."""
-    t_start = time.perf_counter()
-    validate_config(cfg)
-    resume = load_checkpoint(cfg.trainer.resume) if cfg.trainer.resume else None
-    if resume is not None:
-        check_resumable(resume["config"], cfg)
-    _check_trainer(cfg.trainer, cfg.buffer)
-    keep_best = cfg.trainer.keep == "best"
-    make_tolerances(cfg.eval)  # a bad tolerance fails before training, not at its end
-    torch.set_num_threads(int(cfg.threads))
-    _seed_everything(int(cfg.seed))
-    device = _device(cfg.device)
+    return Trainer(cfg).run()
 
-    physics = make_physics(cfg)
-    loop = make_loop(cfg, physics, compile=False)  # evaluation rollouts
-    env_loop = make_loop(cfg, physics) if cfg.env.compile else loop
-    env = TransformedEnv(make_env(cfg.env, env_loop, device=device), InitTracker())
-    env.set_seed(int(cfg.seed))
-    agent = build_agent(cfg, env, physics, device)
-    actor, explore, buffer = agent.actor, agent.explore, agent.buffer
-    eval_starts = _eval_starts(cfg, loop.order)
 
-    out = Path(cfg.trainer.resume) if resume is not None else Path(cfg.paths.output_dir)
-    counters = Counters()
-    best: dict[str, dict] = {}  # the actor weights that scored counters.best_rms_e1
-    td = env.reset()
-    if resume is not None:
-        td = restore_training(resume, agent, env, counters)
-        best.update(resume["best"])
-    logger = Logger(cfg.logger, out, purge_step=counters.env_steps if resume else None)
-    if resume is None:
-        logger.text("config", f"```yaml\n{OmegaConf.to_yaml(cfg)}\n```")
+class Trainer:
+    """One run: built from the config (or resumed from trainer.resume's checkpoint), then
+    `run()`: collect → update → end of episode (log, evaluate, checkpoint) until
+    trainer.episodes episodes have ended, and the final evaluation, exports and metrics."""
 
-    def policy(obs: torch.Tensor) -> torch.Tensor:
-        return actor.module(obs.to(device)).reshape(-1).cpu()
+    def __init__(self, cfg: DictConfig) -> None:
+        self.t_start = time.perf_counter()
+        validate_config(cfg)
+        resume = load_checkpoint(cfg.trainer.resume) if cfg.trainer.resume else None
+        if resume is not None:
+            check_resumable(resume["config"], cfg)
+        _check_trainer(cfg.trainer, cfg.buffer)
+        self.cfg = cfg
+        self.keep_best = cfg.trainer.keep == "best"
+        make_tolerances(cfg.eval)  # a bad tolerance fails before training, not at its end
+        torch.set_num_threads(int(cfg.threads))
+        _seed_everything(int(cfg.seed))
+        self.device = _device(cfg.device)
 
-    def evaluate(out_dir: Path | None = None, log: bool = True) -> dict:
-        results = _evaluate(
-            cfg,
-            loop,
-            policy,
-            eval_starts,
-            nominal_trajs,
-            counters,
-            logger if log else None,
+        physics = make_physics(cfg)
+        self.loop = make_loop(cfg, physics, compile=False)  # evaluation rollouts
+        env_loop = make_loop(cfg, physics) if cfg.env.compile else self.loop
+        self.env = TransformedEnv(make_env(cfg.env, env_loop, device=self.device), InitTracker())
+        self.env.set_seed(int(cfg.seed))
+        self.agent = build_agent(cfg, self.env, physics, self.device)
+        self.eval_starts = eval_starts(cfg, self.loop.order)
+
+        self.out = Path(cfg.trainer.resume) if resume is not None else Path(cfg.paths.output_dir)
+        self.counters = Counters()
+        self.best: dict[str, dict] = {}  # the actor weights that scored counters.best_rms_e1
+        self.carrier = self.env.reset()  # what the next env step starts from
+        if resume is not None:
+            self.carrier = restore_training(resume, self.agent, self.env, self.counters)
+            self.best.update(resume["best"])
+        purge = self.counters.env_steps if resume else None
+        self.logger = Logger(cfg.logger, self.out, purge_step=purge)
+        if resume is None:
+            self.logger.text("config", f"```yaml\n{OmegaConf.to_yaml(cfg)}\n```")
+        self.nominal_trajs = rollout_starts(
+            self.loop, zero_policy, self.eval_starts, cfg.eval.xhat0, int(cfg.eval.horizon), cfg.env
+        )
+        self.times = {"env": 0.0, "update": 0.0, "eval": 0.0}
+        self.losses: list[dict[str, float]] = []  # the updates' since the last episode ended
+        self.progress = progress_bar(cfg, self.counters.episodes)
+        self.divergence = DivergenceWarnings(
+            float(cfg.env.divergence_bound), lambda line: self.progress.write(line, sys.stderr)
+        )
+
+    # -- the loop -------------------------------------------------------------------------------
+    def run(self) -> dict:
+        """Train to trainer.episodes episodes, then finish(); the run's metrics."""
+        self.t_wall0 = time.perf_counter() - self.counters.wall_time_s
+        t_loop, t_loop_cpu = time.perf_counter(), time.process_time()
+        while not self.finished():
+            step_td, stored = self.collect()
+            self.update()
+            for copy in step_td["next", "done"].reshape(-1).nonzero().reshape(-1).tolist():
+                self.end_episode(step_td, copy, stored)
+                if self.finished():
+                    break  # the last episode: the final evaluation and checkpoint follow
+                self.evaluate_periodically()
+                self.checkpoint_periodically()
+        self.progress.close()
+        self.divergence.close(self.counters.diverged_episodes)
+        loop_s = {"wall": time.perf_counter() - t_loop, "cpu": time.process_time() - t_loop_cpu}
+        return self.finish(loop_s)
+
+    def finished(self) -> bool:
+        """trainer.episodes episodes have ended (over all env copies)."""
+        return self.counters.episodes >= int(self.cfg.trainer.episodes)
+
+    def collect(self) -> tuple[TensorDictBase, torch.Tensor]:
+        """One env sample of the exploring policy: its B transitions into the replay buffer
+        (those with a non-finite value left out); the step's tensordict and which were stored."""
+        t0 = time.perf_counter()
+        explore = self.agent.explore
+        with torch.no_grad(), set_exploration_type(ExplorationType.RANDOM):
+            td = explore(self.carrier)
+        explore[-1].step(self.env.batch_size[0])  # OU annealing counter
+        step_td, self.carrier = self.env.step_and_maybe_reset(td)
+        transitions = step_td.select(*STORED_KEYS)
+        stored = _finite_rows(transitions)
+        if bool(stored.any()):
+            self.agent.buffer.extend(transitions[stored].cpu())
+        self.counters.env_steps += self.env.batch_size[0]
+        self.times["env"] += time.perf_counter() - t0
+        return step_td, stored
+
+    def update(self) -> None:
+        """trainer.updates_per_step updates, once the buffer holds trainer.warmup_steps."""
+        t0 = time.perf_counter()
+        if len(self.agent.buffer) >= int(self.cfg.trainer.warmup_steps):
+            for _ in range(int(self.cfg.trainer.updates_per_step)):
+                self.losses.append(
+                    replay_update(self.agent.updater, self.agent.buffer, self.counters, self.device)
+                )
+        self.times["update"] += time.perf_counter() - t0
+
+    def end_episode(self, step_td: TensorDictBase, copy: int, stored: torch.Tensor) -> None:
+        """Env copy `copy`'s episode ended at this step: count it, announce a divergence and log
+        the episode (return, length, counts, the mean losses since the last one, timings)."""
+        c, done = self.counters, step_td["next"]
+        c.episodes += 1
+        ep_return = float(done["episode_return"][copy])
+        diverged = bool(done["diverged"][copy])
+        length = int(done["step_count"][copy])
+        c.returns.append(ep_return)
+        c.diverged_episodes += int(diverged)
+        if diverged:
+            finite_action = bool(torch.isfinite(step_td["action"][copy]).all())
+            self.divergence.episode(c.episodes, copy, length, finite_action, bool(stored[copy]))
+        scalars = {
+            "train/episode_return": ep_return,
+            "train/episode_length": length,
+            "train/diverged_episodes": c.diverged_episodes,
+            "train/skipped_updates": c.skipped_updates,
+        }
+        for key in ("loss_actor", "loss_value"):
+            kept = [d[key] for d in self.losses if key in d]  # TD3: the actor's every d-th update
+            if kept:
+                scalars[f"train/{key}"] = float(np.mean(kept))
+        self.losses.clear()
+        elapsed = time.perf_counter() - self.t_wall0
+        scalars.update(time_scalars(self.times, c, elapsed))
+        self.logger.scalars(scalars, c.env_steps)
+        self.progress.update(1)
+        self.progress.set_postfix(ret=f"{ep_return:.3g}")
+
+    def evaluate_periodically(self) -> None:
+        every = int(self.cfg.trainer.eval_every)
+        if every and self.counters.episodes % every == 0:
+            t0 = time.perf_counter()
+            self.evaluate()
+            self.times["eval"] += time.perf_counter() - t0
+
+    def checkpoint_periodically(self) -> None:
+        every = int(self.cfg.trainer.checkpoint_every)
+        if every and self.counters.episodes % every == 0:
+            self.counters.wall_time_s = time.perf_counter() - self.t_wall0
+            self.checkpoint()
+
+    # -- evaluation, checkpoint, the end --------------------------------------------------------
+    def policy(self, obs: torch.Tensor) -> torch.Tensor:
+        """The deterministic actor, CPU tensors in and out."""
+        return self.agent.actor.module(obs.to(self.device)).reshape(-1).cpu()
+
+    def evaluate(self, out_dir: Path | None = None, log: bool = True) -> dict:
+        """The policy from every eval start (rlsmc/training/periodic_eval.py); notes the first
+        episode reaching trainer.threshold_rms_e1 and keeps the best actor (RMS e1 from the
+        training start)."""
+        c = self.counters
+        logger = self.logger if log else None
+        results = evaluate_policy(
+            self.cfg,
+            self.loop,
+            self.policy,
+            self.eval_starts,
+            self.nominal_trajs,
+            logger,
+            c.env_steps,
             out=out_dir,
         )
         rms = results["train_start"]["rms_e"][0]
-        if rms < counters.best_rms_e1:  # NaN never wins
-            counters.best_rms_e1, counters.best_episode = rms, counters.episodes
-            best["actor"] = {k: v.detach().clone() for k, v in actor.module.state_dict().items()}
+        if c.episodes_to_threshold is None and rms <= float(self.cfg.trainer.threshold_rms_e1):
+            c.episodes_to_threshold = c.episodes
+        if rms < c.best_rms_e1:  # NaN never wins
+            c.best_rms_e1, c.best_episode = rms, c.episodes
+            weights = self.agent.actor.module.state_dict()
+            self.best["actor"] = {k: v.detach().clone() for k, v in weights.items()}
         return results
 
-    nominal_trajs = rollout_starts(
-        loop, zero_policy, eval_starts, cfg.eval.xhat0, int(cfg.eval.horizon), cfg.env
-    )
-
-    def update() -> dict[str, float]:
-        result = agent.updater(buffer.sample().to(device), counters.updates)
-        if result is None:
-            counters.skipped_updates += 1
-            return {}
-        counters.updates += 1
-        return result
-
-    def checkpoint(carrier: TensorDictBase) -> None:
-        save_checkpoint(out, training_state(cfg, agent, env, carrier, counters, best))
-
-    progress = _progress(cfg, counters.episodes)
-    times = {"env": 0.0, "update": 0.0, "eval": 0.0}
-    losses: list[dict[str, float]] = []
-    t_wall0 = time.perf_counter() - counters.wall_time_s
-    t_loop, t_loop_cpu = time.perf_counter(), time.process_time()
-    total_episodes = int(cfg.trainer.episodes)
-    while counters.episodes < total_episodes:
-        t0 = time.perf_counter()
-        with torch.no_grad(), set_exploration_type(ExplorationType.RANDOM):
-            td = explore(td)
-        explore[-1].step(env.batch_size[0])  # OU annealing counter
-        step_td, td = env.step_and_maybe_reset(td)
-        transitions = step_td.select(*STORED_KEYS)
-        finite = _finite_rows(transitions)
-        if bool(finite.any()):
-            buffer.extend(transitions[finite].cpu())
-        counters.env_steps += env.batch_size[0]
-        t1 = time.perf_counter()
-        times["env"] += t1 - t0
-        if len(buffer) >= int(cfg.trainer.warmup_steps):
-            for _ in range(int(cfg.trainer.updates_per_step)):
-                losses.append(update())
-        times["update"] += time.perf_counter() - t1
-
-        done = step_td["next", "done"].reshape(-1)
-        for i in done.nonzero().reshape(-1).tolist():
-            counters.episodes += 1
-            ep_return = float(step_td["next", "episode_return"][i])
-            diverged = bool(step_td["next", "diverged"][i])
-            counters.returns.append(ep_return)
-            counters.diverged_episodes += int(diverged)
-            scalars = {
-                "train/episode_return": ep_return,
-                "train/episode_length": int(step_td["next", "step_count"][i]),
-                "train/diverged_episodes": counters.diverged_episodes,
-                "train/skipped_updates": counters.skipped_updates,
-            }
-            for key in ("loss_actor", "loss_value"):
-                kept = [d[key] for d in losses if key in d]  # TD3: the actor's every d-th update
-                if kept:
-                    scalars[f"train/{key}"] = float(np.mean(kept))
-            losses.clear()
-            elapsed = time.perf_counter() - t_wall0
-            scalars.update(_time_scalars(times, counters, elapsed))
-            logger.scalars(scalars, counters.env_steps)
-            progress.update(1)
-            progress.set_postfix(ret=f"{ep_return:.3g}")
-
-            if counters.episodes >= total_episodes:
-                break
-            every = int(cfg.trainer.eval_every)
-            if every and counters.episodes % every == 0:
-                t_eval = time.perf_counter()
-                evaluate()
-                times["eval"] += time.perf_counter() - t_eval
-            every = int(cfg.trainer.checkpoint_every)
-            if every and counters.episodes % every == 0:
-                counters.wall_time_s = time.perf_counter() - t_wall0
-                checkpoint(td)
-    progress.close()
-    loop_s = {"wall": time.perf_counter() - t_loop, "cpu": time.process_time() - t_loop_cpu}
-
-    # Final deterministic evaluation (of the last policy, or of the best evaluated one when
-    # trainer.keep=best: selected on the training start only), exports and the run's metrics.
-    final = evaluate(out_dir=None if keep_best else out)
-    if keep_best and "actor" in best:
-        actor.module.load_state_dict(best["actor"])
-        final = evaluate(out_dir=out, log=False)
-    counters.wall_time_s = time.perf_counter() - t_wall0
-    export_run_policy(out, actor, env, cfg, loop.order)
-    if cfg.figures.write:
-        controller = Controller("policy", "nominal", policy)
-        write_figures(
-            cfg, controller, out / "figures", counters.returns, logger, counters.env_steps
+    def checkpoint(self) -> None:
+        state = training_state(
+            self.cfg, self.agent, self.env, self.carrier, self.counters, self.best
         )
-    logger.figure("train/returns", returns_figure([counters.returns]), counters.env_steps)
-    metrics = {
-        "final": final,
-        "episodes_to_threshold": counters.episodes_to_threshold,
-        "policy_kept": cfg.trainer.keep,
-        "policy_episode": counters.best_episode if keep_best else counters.episodes,
-        "threshold_rms_e1": float(cfg.trainer.threshold_rms_e1),
-        "episodes": counters.episodes,
-        "env_steps": counters.env_steps,
-        "updates": counters.updates,
-        "skipped_updates": counters.skipped_updates,
-        "diverged_episodes": counters.diverged_episodes,
-        "episode_returns": counters.returns,
-        "wall_time_s": counters.wall_time_s,
-        "process_wall_s": time.perf_counter() - t_start,  # this call: setup, loop, final eval
-        "time_split_s": times,
-        "loop_time_s": loop_s,  # this process's training loop (a resumed run: since resuming)
-        "seed": int(cfg.seed),
-        "machine": machine_info(int(cfg.threads)),
-    }
-    write_json(out / "metrics.json", metrics)
-    if cfg.trainer.checkpoint_every:
-        checkpoint(td)
-    logger.hparams(run_hparams(cfg, job_overrides()), hparam_metrics(metrics))
-    logger.close()
-    return metrics
+        save_checkpoint(self.out, state)
+
+    def finish(self, loop_s: dict[str, float]) -> dict:
+        """Final deterministic evaluation (of the last policy, or of the best evaluated one when
+        trainer.keep=best: selected on the training start only), exports and the run's metrics."""
+        cfg, c, out, actor = self.cfg, self.counters, self.out, self.agent.actor
+        final = self.evaluate(out_dir=None if self.keep_best else out)
+        if self.keep_best and "actor" in self.best:
+            actor.module.load_state_dict(self.best["actor"])
+            final = self.evaluate(out_dir=out, log=False)
+        c.wall_time_s = time.perf_counter() - self.t_wall0
+        export_run_policy(out, actor, self.env, cfg, self.loop.order)
+        if cfg.figures.write:
+            controller = Controller("policy", "nominal", self.policy)
+            write_figures(cfg, controller, out / "figures", c.returns, self.logger, c.env_steps)
+        self.logger.figure("train/returns", returns_figure([c.returns]), c.env_steps)
+        metrics = {
+            "final": final,
+            "episodes_to_threshold": c.episodes_to_threshold,
+            "policy_kept": cfg.trainer.keep,
+            "policy_episode": c.best_episode if self.keep_best else c.episodes,
+            "threshold_rms_e1": float(cfg.trainer.threshold_rms_e1),
+            "episodes": c.episodes,
+            "env_steps": c.env_steps,
+            "updates": c.updates,
+            "skipped_updates": c.skipped_updates,
+            "diverged_episodes": c.diverged_episodes,
+            "episode_returns": c.returns,
+            "wall_time_s": c.wall_time_s,
+            "process_wall_s": time.perf_counter() - self.t_start,  # setup, loop, final eval
+            "time_split_s": self.times,
+            "loop_time_s": loop_s,  # this process's training loop (a resumed run: since resuming)
+            "seed": int(cfg.seed),
+            "machine": machine_info(int(cfg.threads)),
+        }
+        write_json(out / "metrics.json", metrics)
+        if cfg.trainer.checkpoint_every:
+            self.checkpoint()
+        self.logger.hparams(run_hparams(cfg, job_overrides()), hparam_metrics(metrics))
+        self.logger.close()
+        return metrics
 
 
 # -- helpers ------------------------------------------------------------------------------------
@@ -265,75 +299,9 @@ def _seed_everything(seed: int) -> None:
     torch.manual_seed(seed)
 
 
-def _eval_starts(cfg, order: int) -> dict[str, list[float]]:
-    if cfg.eval.horizon < 1:
-        raise ConfigError(f"eval.horizon={cfg.eval.horizon}: must be an integer >= 1")
-    starts = {name: [float(v) for v in x0] for name, x0 in cfg.eval.starts.items()}
-    if "train_start" not in starts:
-        raise ConfigError("eval.starts.train_start: missing (the threshold is measured there)")
-    for name, x0 in starts.items():
-        if len(x0) != order:
-            raise ConfigError(f"eval.starts.{name}={x0}: needs {order} values")
-    return starts
-
-
-def _evaluate(cfg, loop, policy, starts, nominal, counters, logger, out: Path | None = None):
-    trajs = rollout_starts(loop, policy, starts, cfg.eval.xhat0, int(cfg.eval.horizon), cfg.env)
-    tol = make_tolerances(cfg.eval)
-    results = {}
-    for name, traj in trajs.items():
-        m = start_metrics(loop, traj, tol)
-        m["controller"] = "policy"
-        results[name] = m
-        if out is not None:
-            write_evaluation(out / f"eval_{name}", traj, m)
-        if logger is None:
-            continue
-        logger.scalars(
-            {
-                f"eval/{name}/rms_e1": m["rms_e"][0],
-                f"eval/{name}/rms_track": m["rms_track"],
-                f"eval/{name}/return": m["return"],
-                f"eval/{name}/tv_u": m["tv_u"],
-            },
-            counters.env_steps,
-        )
-        logger.figure(
-            f"eval/{name}", closed_loop_figure(traj, nominal[name], name), counters.env_steps
-        )
-    rms = results["train_start"]["rms_e"][0]
-    if counters.episodes_to_threshold is None and rms <= float(cfg.trainer.threshold_rms_e1):
-        counters.episodes_to_threshold = counters.episodes
-    return results
-
-
 def _finite_rows(td: TensorDictBase) -> torch.Tensor:
     ok = torch.ones(td.batch_size, dtype=torch.bool, device=td.device)
     for value in td.values(True, True):
         if value.is_floating_point():
             ok &= torch.isfinite(value).reshape(*td.batch_size, -1).all(-1)
     return ok
-
-
-def _time_scalars(times: dict[str, float], counters: Counters, elapsed: float) -> dict:
-    total = max(elapsed, 1e-9)
-    return {
-        "time/env_steps_per_s": counters.env_steps / total,
-        "time/updates_per_s": counters.updates / total,
-        "time/share_update": times["update"] / total,
-        "time/share_env": times["env"] / total,
-        "time/share_eval": times["eval"] / total,
-        "time/wall_s": elapsed,
-    }
-
-
-def _progress(cfg, initial: int):
-    from tqdm import tqdm
-
-    return tqdm(
-        total=int(cfg.trainer.episodes),
-        initial=initial,
-        unit="ep",
-        disable=not cfg.trainer.progress,
-        dynamic_ncols=True,
-    )

@@ -1,0 +1,47 @@
+"""A run's progress: its counters (checkpointed field by field, rlsmc/training/checkpoint.py),
+the time/… scalars logged at each episode's end, and the console progress bar."""
+
+from __future__ import annotations
+
+import dataclasses
+
+
+@dataclasses.dataclass
+class Counters:
+    episodes: int = 0
+    env_steps: int = 0
+    updates: int = 0
+    skipped_updates: int = 0
+    diverged_episodes: int = 0
+    episodes_to_threshold: int | None = None
+    best_rms_e1: float = float("inf")  # best deterministic RMS e1 from the training start
+    best_episode: int | None = None
+    wall_time_s: float = 0.0
+    returns: list[float] = dataclasses.field(default_factory=list)
+
+
+def time_scalars(times: dict[str, float], counters: Counters, elapsed: float) -> dict:
+    """Rates and shares of the wall time `elapsed` since the run started (`times`: seconds spent
+    in env steps, updates and periodic evaluations)."""
+    total = max(elapsed, 1e-9)
+    return {
+        "time/env_steps_per_s": counters.env_steps / total,
+        "time/updates_per_s": counters.updates / total,
+        "time/share_update": times["update"] / total,
+        "time/share_env": times["env"] / total,
+        "time/share_eval": times["eval"] / total,
+        "time/wall_s": elapsed,
+    }
+
+
+def progress_bar(cfg, initial: int):
+    """tqdm over trainer.episodes (off unless trainer.progress)."""
+    from tqdm import tqdm
+
+    return tqdm(
+        total=int(cfg.trainer.episodes),
+        initial=initial,
+        unit="ep",
+        disable=not cfg.trainer.progress,
+        dynamic_ncols=True,
+    )
