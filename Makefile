@@ -23,15 +23,17 @@ test-slow: $(STAMP)
 	$(BIN)/pytest -q -m slow $(ARGS)
 
 lint: $(STAMP)
-	$(BIN)/ruff check rlsmc scripts tests
-	$(BIN)/ruff format --check rlsmc scripts tests
+	$(BIN)/ruff check rlsmc scripts tests benchmarks
+	$(BIN)/ruff format --check rlsmc scripts tests benchmarks
 
 format: $(STAMP)
-	$(BIN)/ruff format rlsmc scripts tests
-	$(BIN)/ruff check --fix rlsmc scripts tests
+	$(BIN)/ruff format rlsmc scripts tests benchmarks
+	$(BIN)/ruff check --fix rlsmc scripts tests benchmarks
 
+# The env step alone (benchmarks/envstep.py): docs/bench/env.json. Benchmarks run from the repo
+# root as `python -m benchmarks[.<name>]`; they are not part of the installed package.
 bench: $(STAMP)
-	$(BIN)/python scripts/bench_env.py
+	$(BIN)/python -m benchmarks.envstep $(ARGS)
 
 # The required ablations (docs/sweeps.md): each a Hydra sweep over its values x seeds 0,1,2 on
 # paper_improved, run in parallel on this machine's cores (hydra/launcher=local), into
@@ -66,7 +68,7 @@ ablation-tables: $(STAMP)
 # Issue 6's benchmarks (needs the bench extra): docs/bench/results.json and the README table.
 bench-all: $(STAMP)
 	$(BIN)/pip install -q -e '.[dev,bench]'
-	$(BIN)/python scripts/bench.py
+	$(BIN)/python -m benchmarks $(ARGS)
 
 # The committed 5-seed results of the paper's experiment and of paper_improved (docs/results/).
 SEEDS ?= 0,1,2,3,4

@@ -1,6 +1,6 @@
 """The performance changes keep the math: foreach soft update = Polyak average, fused Adam =
 Adam, the benchmark's plain loop = the pipeline's update, compiled env = eager env, the gym
-wrapper = the TorchRL env. (Speed itself is measured by scripts/bench.py, never here.)"""
+wrapper = the TorchRL env. (Speed itself is measured by `python -m benchmarks`, never here.)"""
 
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ import pytest
 import torch
 from torchrl.objectives import SoftUpdate
 
+from benchmarks.agent import make_agent, paper_config
+from benchmarks.plain import PlainDDPG
 from rlsmc.agent.target import ForeachSoftUpdate
-from rlsmc.bench.agent import make_agent, paper_config
-from rlsmc.bench.plain import PlainDDPG
 from rlsmc.sim.physics import make_loop, make_physics
 from rlsmc.training.env import make_env
 
@@ -91,6 +91,19 @@ def test_plain_loop_has_the_pipelines_math(fused):
     assert any(
         not torch.equal(a, b) for a, b in zip(start, _params(plain.critic), strict=True)
     )  # moved
+
+
+def test_benchmark_update_counts_like_the_trainer():
+    """BenchAgent.update is the trainer's replay update: a finite batch counts an update, a
+    non-finite loss changes no weight and counts a skipped update."""
+    agent = make_agent(paper_config(exp=SMOKE), fill=8)
+    assert set(agent.update()) == {"loss_actor", "loss_value"}
+    assert (agent.updates, agent.skipped_updates) == (1, 0)
+    agent.buffer.storage._storage["next", "reward"].fill_(float("nan"))
+    before = _params(agent.critic)
+    assert agent.update() == {}
+    assert (agent.updates, agent.skipped_updates) == (1, 1)
+    assert all(torch.equal(a, b) for a, b in zip(before, _params(agent.critic), strict=True))
 
 
 def test_bf16_autocast_update_moves_like_float32():

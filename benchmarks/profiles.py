@@ -11,8 +11,9 @@ from pathlib import Path
 
 from torch.profiler import ProfilerActivity, profile
 
-from rlsmc.bench.agent import ROOT, make_agent, paper_config, width
-from rlsmc.bench.e2e import pipeline_run
+from benchmarks.agent import make_agent, paper_config, width
+from benchmarks.e2e import pipeline_run
+from benchmarks.record import shown
 
 
 def _ops(fn, calls: int, path: Path, title: str) -> dict:
@@ -28,7 +29,7 @@ def _ops(fn, calls: int, path: Path, title: str) -> dict:
     total = sum(e.self_cpu_time_total for e in averages) or 1.0
     top = sorted(averages, key=lambda e: e.self_cpu_time_total, reverse=True)[:6]
     return {
-        "file": str(path.relative_to(ROOT)),
+        "file": shown(path),
         "top_self_cpu_share": {e.key: e.self_cpu_time_total / total for e in top},
     }
 
@@ -39,7 +40,7 @@ def profile_update(w: int, path: Path) -> dict:
 
 
 def profile_env(path: Path) -> dict:
-    from rlsmc.bench.envstep import _loop, _runner
+    from benchmarks.envstep import _loop, _runner
 
     return _ops(
         _runner(_loop("float64", False), 4096, 2), 3, path, "eager CoupledPlants.step, B = 4096"
@@ -58,7 +59,7 @@ def profile_train(path: Path) -> dict:
     top = sorted(stats.stats.items(), key=lambda kv: kv[1][3], reverse=True)
     total = max(v[3] for _, v in top)
     return {
-        "file": str(path.relative_to(ROOT)),
+        "file": shown(path),
         "top_cumulative_share": {
             f"{k[0].split('site-packages/')[-1]}:{k[2]}": v[3] / total for k, v in top[:12]
         },

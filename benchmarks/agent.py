@@ -1,10 +1,10 @@
-"""The pipeline's agent as train.py builds it (same builders, same Updater), on a buffer filled
-by real env steps, for the update benchmark."""
+"""The pipeline's agent as the trainer builds it (same factory, same Updater, the same replay
+update), on a buffer filled by real env steps, for the update benchmarks; and the composed
+configs they run on."""
 
 from __future__ import annotations
 
 import dataclasses
-from pathlib import Path
 
 import torch
 from hydra import compose, initialize_config_dir
@@ -12,13 +12,12 @@ from omegaconf import DictConfig, open_dict
 from torchrl.envs import InitTracker, TransformedEnv
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from rlsmc.agent.factory import STORED_KEYS, build_agent
-from rlsmc.agent.factory import Agent as BuiltAgent
+from benchmarks import ROOT
+from rlsmc.agent.factory import STORED_KEYS, Agent, build_agent
+from rlsmc.agent.update import replay_update
 from rlsmc.config.schema import validate_config
 from rlsmc.sim.physics import make_loop, make_physics
 from rlsmc.training.env import make_env
-
-ROOT = Path(__file__).resolve().parents[2]
 
 
 def paper_config(overrides: list[str] = (), exp: str = "paper") -> DictConfig:
@@ -42,21 +41,21 @@ def width(w: int) -> list[str]:
 
 
 @dataclasses.dataclass
-class Agent(BuiltAgent):
-    """train's agent (rlsmc.agent.factory.Agent) with its config, env and an update counter."""
+class BenchAgent(Agent):
+    """The factory's Agent (rlsmc.agent.factory) with its config, env and update counts."""
 
     cfg: DictConfig | None = None
     env: TransformedEnv | None = None
     updates: int = 0
+    skipped_updates: int = 0
 
-    def update(self) -> dict | None:
-        """Exactly train.py's update(): sample, then the Updater."""
-        out = self.updater(self.buffer.sample(), self.updates)
-        self.updates += 1
-        return out
+    def update(self) -> dict[str, float]:
+        """One update as the trainer runs it: rlsmc.agent.update.replay_update (sample, the
+        Updater, a skipped update counted in skipped_updates; {} back then)."""
+        return replay_update(self.updater, self.buffer, self)
 
 
-def make_agent(cfg: DictConfig, fill: int = 700, target_updater=None) -> Agent:
+def make_agent(cfg: DictConfig, fill: int = 700, target_updater=None) -> BenchAgent:
     """Build the agent with train's build_agent and fill its buffer with `fill` transitions of
     the exploring policy (env copies batched to fill quickly; the transitions are the same
     kind). `target_updater(loss)` replaces the configured one (the benchmark's "before")."""
@@ -76,4 +75,4 @@ def make_agent(cfg: DictConfig, fill: int = 700, target_updater=None) -> Agent:
         step_td, td = env.step_and_maybe_reset(td)
         buffer.extend(step_td.select(*STORED_KEYS))
     parts = {f.name: getattr(built, f.name) for f in dataclasses.fields(built)}
-    return Agent(**parts, cfg=cfg, env=env)
+    return BenchAgent(**parts, cfg=cfg, env=env)

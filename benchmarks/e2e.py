@@ -11,8 +11,8 @@ import numpy as np
 import torch
 from omegaconf import open_dict
 
-from rlsmc.bench.agent import paper_config
-from rlsmc.bench.timing import summary
+from benchmarks.agent import paper_config
+from benchmarks.timing import summary
 from rlsmc.sim.physics import make_loop, make_physics
 from rlsmc.training.trainer import train
 
@@ -81,7 +81,7 @@ def sb3_run(steps: int) -> dict:
 
 
 def param_counts() -> dict:
-    from rlsmc.bench.agent import make_agent
+    from benchmarks.agent import make_agent
 
     model = _sb3_model()
     agent = make_agent(paper_config(), fill=70)

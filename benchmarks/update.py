@@ -6,9 +6,9 @@ from __future__ import annotations
 import torch
 from torchrl.objectives import SoftUpdate
 
-from rlsmc.bench.agent import make_agent, paper_config, width
-from rlsmc.bench.plain import PlainDDPG, gemm_replay, record_gemms
-from rlsmc.bench.timing import interleaved, ms, ratio
+from benchmarks.agent import make_agent, paper_config, width
+from benchmarks.plain import PlainDDPG, gemm_replay, record_gemms
+from benchmarks.timing import interleaved, ms, ratio
 
 
 def _softupdate(cfg):
@@ -57,13 +57,6 @@ def bench_update(w: int, repeats: int, calls: int, bf16: bool = True) -> dict:
     }
 
 
-if __name__ == "__main__":
-    import json
-
-    torch.set_num_threads(1)
-    print(json.dumps(bench_update(512, 5, 10), indent=1))
-
-
 def bf16_effect(updates: int = 100) -> dict:
     """Effect of optim.bf16_autocast on what is learned: the same init, buffer and batches,
     `updates` updates in fp32 and in bf16; the actor's outputs on the buffer's observations."""
@@ -84,3 +77,10 @@ def bf16_effect(updates: int = 100) -> dict:
         "critic_loss_last10_fp32": sum(losses["false"][-10:]) / 10,
         "critic_loss_last10_bf16": sum(losses["true"][-10:]) / 10,
     }
+
+
+if __name__ == "__main__":  # python -m benchmarks.update: the 512-wide comparison alone
+    import json
+
+    torch.set_num_threads(1)
+    print(json.dumps(bench_update(512, 5, 10), indent=1))

@@ -1,36 +1,38 @@
-"""Why train.py steps the env in a plain loop: per-step cost of a TorchRL Collector
+"""Why the trainer steps the env in a plain loop: per-step cost of a TorchRL Collector
 (frames_per_batch = B, one update per step as in Algorithm 1) vs env.step_and_maybe_reset, same
-process, same policy (the paper's actor with OU noise). Writes docs/bench/collector.json."""
+process, same policy (the paper's actor with OU noise), interleaved repeats. On wall time
+(time.perf_counter), the clock of the committed figures (docs/training.md); a loop comparison,
+not an env-step rate (those are benchmarks/envstep.py's). Writes <out>/collector.json.
+
+    python -m benchmarks.collector [--out DIR]
+"""
 
 from __future__ import annotations
 
+import argparse
 import json
+import os
 import statistics
 import sys
 import time
 from pathlib import Path
 
 import torch
-from hydra import compose, initialize_config_dir
-from omegaconf import open_dict
 from torchrl.collectors import Collector
 from torchrl.envs import InitTracker, TransformedEnv
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
+from benchmarks.agent import paper_config
+from benchmarks.record import DEFAULT_OUT, machine, write_result
 from rlsmc.agent.components import make_actor, make_exploration
-from rlsmc.runtime.machine import machine_info
 from rlsmc.sim.physics import make_loop, make_physics
 from rlsmc.training.env import make_env
 
-ROOT = Path(__file__).resolve().parents[1]
 STEPS, REPEATS = 140, 5
 
 
 def build():
-    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
-        cfg = compose("train", overrides=["+exp=paper"])
-    with open_dict(cfg):
-        cfg.paths.output_dir = "/unused"
+    cfg = paper_config()
     physics = make_physics(cfg)
     env = TransformedEnv(make_env(cfg.env, make_loop(cfg, physics)), InitTracker())
     actor = make_actor(cfg.actor, env, physics.smc.a.tolist(), list(cfg.env.features))
@@ -59,8 +61,12 @@ def collector(env, explore) -> float:
     return dt
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="folder of collector.json")
+    args = parser.parse_args(argv)
     torch.set_num_threads(1)
+    load_before = os.getloadavg()
     env, explore = build()
     a, b = [], []
     for _ in range(REPEATS):  # interleaved, so load affects both alike
@@ -73,11 +79,9 @@ def main() -> None:
         "collector_vs_plain_step": med_b / med_a,
         "steps": STEPS,
         "repeats": REPEATS,
-        "loadavg": list(__import__("os").getloadavg()),
-        "machine": machine_info(1),
+        "machine": machine(load_before),
     }
-    out = ROOT / "docs" / "bench" / "collector.json"
-    out.write_text(json.dumps(result, indent=2) + "\n")
+    write_result(args.out, "collector.json", result)
     json.dump(result, sys.stdout, indent=2)
 
 

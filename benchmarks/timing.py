@@ -1,12 +1,15 @@
 """Interleaved timing: every variant is run once per repeat, in turn, so a drift of the machine's
-load hits all of them alike; per-thread CPU time (time.thread_time, torch at 1 thread) is the
-primary measure on a loaded machine, wall time is kept beside it."""
+load hits all of them alike. The one clock of the micro-benchmarks is CLOCK, per-thread CPU
+time (time.thread_time, torch at 1 thread): it holds on a loaded machine; wall time is kept
+beside it."""
 
 from __future__ import annotations
 
 import statistics
 import time
 from collections.abc import Callable
+
+CLOCK = time.thread_time
 
 
 def summary(values: list[float]) -> dict[str, float]:
@@ -24,10 +27,10 @@ def interleaved(
     out = {name: {"cpu_s": [], "wall_s": []} for name in variants}
     for _ in range(repeats):
         for name, fn in variants.items():
-            c0, w0 = time.thread_time(), time.perf_counter()
+            c0, w0 = CLOCK(), time.perf_counter()
             for _ in range(calls):
                 fn()
-            out[name]["cpu_s"].append((time.thread_time() - c0) / calls)
+            out[name]["cpu_s"].append((CLOCK() - c0) / calls)
             out[name]["wall_s"].append((time.perf_counter() - w0) / calls)
     return out
 

@@ -8,7 +8,7 @@ import copy
 import torch
 from torch.utils._python_dispatch import TorchDispatchMode
 
-from rlsmc.bench.agent import Agent
+from benchmarks.agent import BenchAgent
 
 aten = torch.ops.aten
 GEMMS = (aten.mm.default, aten.addmm.default, aten.bmm.default)
@@ -20,7 +20,7 @@ class PlainDDPG:
     L_μ = −mean Q(s, μ(s)) with the critic held fixed (its gradient is L_Q's alone), default
     Adam for both, θ' ← θ' + τ(θ − θ'). Replay: plain tensors indexed by torch.randint."""
 
-    def __init__(self, agent: Agent) -> None:
+    def __init__(self, agent: BenchAgent) -> None:
         cfg = agent.cfg
         self.actor = copy.deepcopy(agent.actor.module)
         self.critic = copy.deepcopy(agent.critic.module)

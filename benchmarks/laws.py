@@ -4,31 +4,30 @@ Baseline in the same process: `Inline`, the coupled plants with the nominal law 
 in `controls` (the code before rlsmc/control/laws.py: u = û(t, x) + u1, no law call) and a plain
 `step`. Measured, for B in {1, 64}: plant-samples per CPU-second of CoupledPlants.step with
 law=nominal against Inline (interleaved A/B repeats, medians and the ratio), and of `advance`
-under each model-based law for reference. CPU time (time.process_time) rather than wall time:
-the machine is shared. Writes docs/bench/laws.json and prints a markdown table.
+under each model-based law for reference. On the micro-benchmarks' clock (benchmarks/timing.py:
+per-thread CPU time) rather than wall time: the machine is shared. Writes <out>/laws.json and
+prints a markdown table.
 
-    python scripts/bench_laws.py [--repeats 7] [--out docs/bench/laws.json]
+    python -m benchmarks.laws [--repeats 7] [--out DIR]
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import os
-import platform
 import statistics
-import time
 from pathlib import Path
 
 import torch
 from hydra import compose, initialize_config_dir
 
+from benchmarks import ROOT
+from benchmarks.record import DEFAULT_OUT, machine, write_result
+from benchmarks.timing import CLOCK
 from rlsmc.control import LAWS
-from rlsmc.runtime.machine import cpu_model
 from rlsmc.sim.coupled import ORIGINAL, SIMPLIFIED, Controls, CoupledPlants
 from rlsmc.sim.physics import make_loop, make_physics
 
-ROOT = Path(__file__).resolve().parents[1]
 TARGET_S = 0.3  # CPU time of one timed run
 
 
@@ -80,9 +79,9 @@ def runner(loop: CoupledPlants, batch: int):
 
 
 def timed(run, steps: int) -> float:
-    start = time.process_time()
+    start = CLOCK()
     run(steps)
-    return time.process_time() - start
+    return CLOCK() - start
 
 
 def calibrate(run) -> int:
@@ -93,11 +92,11 @@ def calibrate(run) -> int:
     return max(1, round(steps * TARGET_S / timed(run, steps)))
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=7)
-    parser.add_argument("--out", type=Path, default=ROOT / "docs" / "bench" / "laws.json")
-    args = parser.parse_args()
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="folder of laws.json")
+    args = parser.parse_args(argv)
     torch.set_num_threads(1)
     load_before = os.getloadavg()
     results = []
@@ -120,22 +119,13 @@ def main() -> None:
                 }
             )
     report = {
-        "what": "plant-samples per CPU-second of CoupledPlants.step/advance (paper plant, 10 RK4 "
-        "substeps); 'inline' is the nominal law without the law interface, same process",
-        "machine": {
-            "platform": platform.platform(),
-            "cpu": cpu_model(),
-            "cpu_count": os.cpu_count(),
-            "python": platform.python_version(),
-            "torch": torch.__version__,
-            "threads": torch.get_num_threads(),
-            "loadavg_1_5_15_before": list(load_before),
-            "loadavg_1_5_15_after": list(os.getloadavg()),
-        },
+        "what": "plant-samples per CPU-second (time.thread_time) of CoupledPlants.step/advance "
+        "(paper plant, 10 RK4 substeps); 'inline' is the nominal law without the law interface, "
+        "same process",
+        "machine": machine(load_before),
         "results": results,
     }
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(report, indent=2) + "\n")
+    path = write_result(args.out, "laws.json", report)
     print("| B | case | samples/CPU-s (median) | min | max | ratio to inline |")
     print("|---:|---|---:|---:|---:|---:|")
     for r in results:
@@ -145,9 +135,9 @@ def main() -> None:
             f"| {s['max']:,.0f} | {r['ratio_to_inline']:.3f} |"
         )
     m = report["machine"]
-    print(f"\n{m['cpu']}, {m['cpu_count']} CPUs, torch {m['torch']}, 1 thread;")
-    print(f"load average before/after: {load_before[0]:.2f} / {m['loadavg_1_5_15_after'][0]:.2f}")
-    print(f"written to {args.out}")
+    print(f"\n{m['cpu']}, {m['cores']} cores, torch {m['torch']}, 1 thread;")
+    print(f"load average before/after: {load_before[0]:.2f} / {m['loadavg_after'][0]:.2f}")
+    print(f"written to {path}")
 
 
 if __name__ == "__main__":
