@@ -35,7 +35,9 @@ from rlsmc.sim.physics import make_loop, make_physics
 from rlsmc.training.peer_actor import peer_actor
 
 # The trainer's evaluation, so a peer's final.<start> are computed exactly as ours.
-from rlsmc.training.trainer import Counters, _eval_starts, _evaluate
+from rlsmc.training.periodic_eval import eval_starts as named_starts
+from rlsmc.training.periodic_eval import evaluate_policy
+from rlsmc.training.progress import Counters
 
 ALGOS = ("td3", "sac")
 # conf/train_peer.yaml: the training config plus the peer node.
@@ -123,7 +125,7 @@ def train_peer(cfg: DictConfig) -> dict:
     torch.set_num_threads(int(cfg.threads))
     physics = make_physics(cfg)
     loop = make_loop(cfg, physics, compile=False)
-    eval_starts = _eval_starts(cfg, loop.order)
+    eval_starts = named_starts(cfg, loop.order)
     model = make_model(cfg, loop)
     module = peer_actor(model)
     device = model.device
@@ -142,10 +144,20 @@ def train_peer(cfg: DictConfig) -> dict:
     )
 
     def evaluate(out_dir: Path | None = None, log: bool = True) -> dict:
-        results = _evaluate(
-            cfg, loop, policy, eval_starts, nominal, counters, logger if log else None, out_dir
+        results = evaluate_policy(
+            cfg,
+            loop,
+            policy,
+            eval_starts,
+            nominal,
+            logger if log else None,
+            counters.env_steps,
+            out_dir,
         )
         rms = results["train_start"]["rms_e"][0]
+        threshold = float(cfg.trainer.threshold_rms_e1)
+        if counters.episodes_to_threshold is None and rms <= threshold:
+            counters.episodes_to_threshold = counters.episodes
         if rms < counters.best_rms_e1:  # NaN never wins
             counters.best_rms_e1, counters.best_episode = rms, counters.episodes
             best["actor"] = copy.deepcopy(model.actor.state_dict())
