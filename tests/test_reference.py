@@ -125,3 +125,64 @@ def test_unknown_reference_and_key_are_config_errors():
         make_reference({"name": "square"})
     with pytest.raises(ConfigError, match=r"reference\.freq"):
         make_reference({"name": "sine", "freq": 1.0})
+
+
+# -- per-copy fields (evaluation suites): tensors [B] along t's leading axis --------------------
+
+B_A = torch.tensor([1.0, 1.5, 0.7], dtype=torch.float64)
+B_W = torch.tensor([1.0, 2.0, 0.5], dtype=torch.float64)
+B_P = torch.tensor([0.0, 0.3, -1.2], dtype=torch.float64)
+B_OFF = torch.tensor([-1.0, 0.0, 2.0], dtype=torch.float64)
+
+
+@pytest.mark.parametrize("shape", ["[B]", "[B, 1]"])
+def test_per_copy_sine_has_the_analytic_derivatives(shape):
+    t = torch.tensor([0.3, 2.0, 5.5], dtype=torch.float64)
+    t = t if shape == "[B]" else t[:, None]
+    out = Sine(amplitude=B_A, omega=B_W, phase=B_P, offset=B_OFF).derivatives(t, ORDER)
+    assert out.shape == (*t.shape, ORDER + 1)
+    for i in range(3):
+        a, w, p, ti = B_A[i].item(), B_W[i].item(), B_P[i].item(), t.reshape(-1)[i]
+        for k in range(ORDER + 1):
+            want = sine_closed_form(a, w, p, ti, k) + (B_OFF[i].item() if k == 0 else 0.0)
+            assert out.reshape(3, ORDER + 1)[i, k].item() == pytest.approx(want.item(), abs=1e-12)
+
+
+def test_per_copy_references_equal_one_reference_per_copy():
+    t = torch.linspace(0.0, 7.0, 3, dtype=torch.float64)[:, None]
+    per_copy = {
+        "sum_of_sines": (
+            SumOfSines(B_A[:, None].repeat(1, 2), B_W[:, None].repeat(1, 2), None, B_OFF),
+            [
+                SumOfSines([a, a], [w, w], None, o)
+                for a, w, o in zip(B_A.tolist(), B_W.tolist(), B_OFF.tolist(), strict=True)
+            ],
+        ),
+        "constant": (Constant(B_OFF), [Constant(o) for o in B_OFF.tolist()]),
+        "smooth_step": (
+            SmoothStep(B_OFF, B_A, B_W, B_A / 2),
+            [
+                SmoothStep(float(s), float(e), float(t0), float(e) / 2)
+                for s, e, t0 in zip(B_OFF.tolist(), B_A.tolist(), B_W.tolist(), strict=True)
+            ],
+        ),
+    }
+    for name, (ref, singles) in per_copy.items():
+        out = ref.derivatives(t, ORDER)
+        for i, single in enumerate(singles):
+            want = single.derivatives(t[i], ORDER)
+            assert torch.allclose(out[i], want, atol=1e-12, rtol=0), name
+
+
+def test_batch_references_mixes_classes_per_copy():
+    from rlsmc.dynamics.reference import Mixture, batch_references
+
+    refs = [Sine(), SmoothStep(), Sine(amplitude=1.5), Constant(0.5), SumOfSines([1.0], [2.0])]
+    mixed = batch_references(refs, torch.float64)
+    assert isinstance(mixed, Mixture) and len(mixed.parts) == 4
+    t = torch.tensor([0.4, 1.1, 2.0, 3.0, 6.5], dtype=torch.float64)[:, None]
+    out = mixed.derivatives(t, ORDER)
+    for i, ref in enumerate(refs):
+        assert torch.allclose(out[i], ref.derivatives(t[i], ORDER), atol=1e-12, rtol=0)
+    one_class = batch_references([Sine(), Sine(omega=2.0)], torch.float64)
+    assert isinstance(one_class, Sine) and one_class.omega.tolist() == [1.0, 2.0]

@@ -4,7 +4,8 @@ A law maps (t, x, x̂, û(t, x), û(t, x̂), u1, z) to (u, u1, ż): the original
 correction it amounts to (u − û(t, x), or the given u1 for the nominal law) and the rate of the
 law's own state z (None for memoryless laws). The coupled plants evaluate it at the start of
 every substep and hold u and ż over it, so z advances by h·ż per substep and must be carried
-across substeps and samples like the plant state.
+across substeps and samples like the plant state. Per copy (evaluation suites), `reference`
+replaces the designed reference of the laws built on û, and `true` the oracle's truth.
 
 - nominal: û(t, x) + u1 — the paper's law, u1 from a policy (zero alone).
 - oracle: the error-system SMC designed with the TRUE plant (rlsmc/control/oracle.py); ignores u1.
@@ -24,6 +25,7 @@ from torch import Tensor
 from rlsmc.control.nominal import NominalSMC
 from rlsmc.control.oracle import OracleSMC
 from rlsmc.dynamics.plants.base import NormalFormPlant
+from rlsmc.dynamics.reference import Reference
 
 LawOutput = tuple[Tensor, Tensor, Tensor | None]  # (u, u1, ż)
 
@@ -43,6 +45,8 @@ class ControlLaw(Protocol):
         u_hat_model: Tensor,
         u1: Tensor,
         z: Tensor | None,
+        reference: Reference | None = None,
+        true: NormalFormPlant | None = None,
     ) -> LawOutput: ...
 
 
@@ -57,7 +61,9 @@ class _Memoryless:
 class NominalLaw(_Memoryless):
     name: ClassVar[str] = "nominal"
 
-    def __call__(self, t, x, x_hat, u_hat, u_hat_model, u1, z) -> LawOutput:
+    def __call__(
+        self, t, x, x_hat, u_hat, u_hat_model, u1, z, reference=None, true=None
+    ) -> LawOutput:
         return u_hat + u1, u1, None
 
 
@@ -67,9 +73,11 @@ class OracleLaw(_Memoryless):
     oracle: OracleSMC
     name: ClassVar[str] = "oracle"
 
-    def __call__(self, t, x, x_hat, u_hat, u_hat_model, u1, z) -> LawOutput:
+    def __call__(
+        self, t, x, x_hat, u_hat, u_hat_model, u1, z, reference=None, true=None
+    ) -> LawOutput:
         xh_n_dot = self.model.f(t, x_hat) + self.model.g(t, x_hat) * u_hat_model
-        u = self.oracle.control(t, x, x - x_hat, xh_n_dot)
+        u = self.oracle.control(t, x, x - x_hat, xh_n_dot, true)
         return u, u - u_hat, None
 
 
@@ -80,8 +88,10 @@ class BoundaryLayerLaw(_Memoryless):
     phi: float  # boundary-layer width φ
     name: ClassVar[str] = "boundary_layer"
 
-    def __call__(self, t, x, x_hat, u_hat, u_hat_model, u1, z) -> LawOutput:
-        drift, s, a_n_g = self.smc.parts(t, x)
+    def __call__(
+        self, t, x, x_hat, u_hat, u_hat_model, u1, z, reference=None, true=None
+    ) -> LawOutput:
+        drift, s, a_n_g = self.smc.parts(t, x, reference)
         u = -(drift + self.gain * torch.clamp(s / self.phi, -1.0, 1.0)) / a_n_g
         return u, u - u_hat, None
 
@@ -97,10 +107,12 @@ class SuperTwistingLaw:
     def initial_state(self, batch: int, dtype: torch.dtype) -> Tensor:
         return torch.zeros(batch, 1, dtype=dtype)
 
-    def __call__(self, t, x, x_hat, u_hat, u_hat_model, u1, z) -> LawOutput:
+    def __call__(
+        self, t, x, x_hat, u_hat, u_hat_model, u1, z, reference=None, true=None
+    ) -> LawOutput:
         if z is None:
             raise ValueError("law=super_twisting carries its integrator v: pass its state z")
-        drift, s, a_n_g = self.smc.parts(t, x)
+        drift, s, a_n_g = self.smc.parts(t, x, reference)
         sign = torch.sign(s)
         u = -(drift + self.k1 * s.abs().sqrt() * sign + z[..., 0]) / a_n_g
         return u, u - u_hat, (self.k2 * sign).unsqueeze(-1)

@@ -33,24 +33,30 @@ class NominalSMC:
     def order(self) -> int:
         return self.a.shape[-1]
 
-    def tracking_error(self, t: Tensor, x: Tensor) -> tuple[Tensor, Tensor]:
-        """ê = x − (y … y^(n-1)) and y^(n); t broadcasts against x[..., 0]."""
-        y = self.reference.derivatives(t, self.order)
+    def tracking_error(
+        self, t: Tensor, x: Tensor, reference: Reference | None = None
+    ) -> tuple[Tensor, Tensor]:
+        """ê = x − (y … y^(n-1)) and y^(n); t broadcasts against x[..., 0]. `reference` replaces
+        the designed one (per copy: rlsmc.dynamics.reference.batch_references)."""
+        ref = self.reference if reference is None else reference
+        y = ref.derivatives(t, self.order)
         return x - y[..., :-1], y[..., -1]
 
-    def sigma(self, t: Tensor, x: Tensor) -> Tensor:
-        return sigma(self.a, self.tracking_error(t, x)[0])
+    def sigma(self, t: Tensor, x: Tensor, reference: Reference | None = None) -> Tensor:
+        return sigma(self.a, self.tracking_error(t, x, reference)[0])
 
-    def parts(self, t: Tensor, x: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+    def parts(
+        self, t: Tensor, x: Tensor, reference: Reference | None = None
+    ) -> tuple[Tensor, Tensor, Tensor]:
         """(drift, σ̂, a_n g) on the model: û_eq = −drift / (a_n g), shared by the baselines."""
-        e_hat, y_n = self.tracking_error(t, x)
+        e_hat, y_n = self.tracking_error(t, x, reference)
         a = self.a.to(x.dtype)
         a_n = a[-1]
         f, g = self.model.f_and_g(t, x)
         drift = (a[:-1] * e_hat[..., 1:]).sum(-1) + a_n * (f - y_n)
         return drift, sigma(a, e_hat), a_n * g
 
-    def control(self, t: Tensor, x: Tensor) -> Tensor:
+    def control(self, t: Tensor, x: Tensor, reference: Reference | None = None) -> Tensor:
         """û(t, x) for states x of shape [..., n] (either plant)."""
-        drift, s, gain = self.parts(t, x)
+        drift, s, gain = self.parts(t, x, reference)
         return -(drift + self.mu * torch.sign(s)) / gain

@@ -27,8 +27,18 @@ class OracleSMC:
     a: Tensor
     eta: float
 
-    def control(self, t: Tensor, x: Tensor, e: Tensor, xhat_n_dot: Tensor) -> Tensor:
+    def control(
+        self,
+        t: Tensor,
+        x: Tensor,
+        e: Tensor,
+        xhat_n_dot: Tensor,
+        true: NormalFormPlant | None = None,
+    ) -> Tensor:
+        """u for the error e = x − x̂; `true` replaces the designed truth (per copy: parameters
+        [B], each case's own plant)."""
+        plant = self.true if true is None else true
         a = self.a.to(x.dtype)
         a_n = a[-1]
         couple = (a[:-1] * e[..., 1:]).sum(-1) + self.eta * torch.sign(sigma(a, e))
-        return (xhat_n_dot - self.true.f(t, x) - couple / a_n) / self.true.g(t, x)
+        return (xhat_n_dot - plant.f(t, x) - couple / a_n) / plant.g(t, x)

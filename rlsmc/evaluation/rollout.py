@@ -16,6 +16,8 @@ import numpy as np
 import torch
 from torch import Tensor
 
+from rlsmc.dynamics.plants.base import NormalFormPlant
+from rlsmc.dynamics.reference import Reference
 from rlsmc.evaluation.metrics import full_metrics
 from rlsmc.runtime.errors import ConfigError
 from rlsmc.runtime.io import atomic_open, write_json
@@ -68,6 +70,8 @@ def rollout(
     q: Sequence[float],
     q_u: float,
     divergence_bound: float = 1e3,
+    stacked: NormalFormPlant | None = None,
+    reference: Reference | None = None,
 ) -> dict[str, Tensor]:
     """Roll B = x0.shape[0] copies for `horizon` samples; every entry is [B, N+1, ...].
 
@@ -75,6 +79,8 @@ def rollout(
     row N holds the controls that would be applied next. `reward` is [B, N]. Each sample is
     THE transition (rlsmc/sim/transition.py) without the reward bound: a copy that diverges is
     held at its (finite, clamped) state from then on and `diverged` [B, N+1] says since when.
+    `stacked` (per-copy truths, CoupledPlants.with_truths) and `reference` (per-copy reference)
+    make every copy its own case (rlsmc/evaluation/suite_eval.py); None: the configured ones.
     """
     X = torch.stack([x0, xhat0], dim=-2).to(plants.dtype)
     B = X.shape[0]
@@ -104,17 +110,18 @@ def rollout(
     # Measurement noise (uncertainty.noise_std): the same seeded sequence for every rollout.
     noise = torch.Generator().manual_seed(0) if plants.uncertainty.noise_std else None
     for k in range(horizon + 1):
-        u1 = policy(observe(plants, features, t, X, noise)).reshape(-1).to(plants.dtype)
+        obs = observe(plants, features, t, X, noise, reference)
+        u1 = policy(obs).reshape(-1).to(plants.dtype)
         u1 = torch.where(dead, torch.zeros_like(u1), u1)
-        c = plants.controls(t, X, u1.nan_to_num(0.0, 0.0, 0.0), z)
+        c = plants.controls(t, X, u1.nan_to_num(0.0, 0.0, 0.0), z, stacked, reference)
         for name, value in (
             ("t", t),
             ("x", X[..., ORIGINAL, :]),
             ("x_hat", X[..., SIMPLIFIED, :]),
-            ("ref", plants.smc.reference(t)),
+            ("ref", plants.reference_of(reference)(t)),
             ("e", plants.error(X)),
             ("sigma", plants.sigma(X)),
-            ("sigma_hat", plants.sigma_hat(t, X)),
+            ("sigma_hat", plants.sigma_hat(t, X, reference)),
             ("u_hat", c.u_hat),
             ("u1", c.u1),
             ("u", c.u),
@@ -124,7 +131,9 @@ def rollout(
         if k < horizon:
             # The reward charges the correction applied from t_k, u − û(t_k, x): u1 under the
             # nominal law, the deviation from it under a model-based baseline.
-            s = transition(plants, rules, t, X, u1, ret, steps, z, u1_charged=c.u1)
+            s = transition(
+                plants, rules, t, X, u1, ret, steps, z, stacked, c.u1, reference=reference
+            )
             X = torch.where(dead[:, None, None], X, s.X)
             z = s.z if z is None else torch.where(dead.reshape(-1, *[1] * (z.dim() - 1)), z, s.z)
             t, ret, steps = s.t, s.ret, s.steps

@@ -8,6 +8,11 @@ plant x, row 1 the simplified model x̂. Simulation contract (docs/physics.md):
 - the learned term u1 is held over the whole sample;
 - a law with its own state z (super-twisting's integrator) advances it by h·ż per substep;
   z is part of the simulation state: `advance` takes and returns it.
+
+Per copy (evaluation suites, rlsmc/evaluation/suite_eval.py), `advance` and `controls` take the
+stacked (truth, model) pair with truth parameters [B] (`plants`, e.g. `randomised` or
+`with_truths`) and a reference with fields [B] (`reference`); without them the configured ones
+are used, exactly as before. The oracle law then uses each copy's own truth.
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ from rlsmc.control.oracle import OracleSMC
 from rlsmc.control.surface import sigma
 from rlsmc.dynamics.integrate import INTEGRATORS
 from rlsmc.dynamics.plants.base import NormalFormPlant, stack
+from rlsmc.dynamics.reference import Reference
 from rlsmc.dynamics.uncertainty import NONE, Uncertainty
 
 ORIGINAL, SIMPLIFIED = 0, 1
@@ -78,14 +84,27 @@ class CoupledPlants:
         """z at t = 0 for `batch` copies: None for a memoryless law."""
         return self.control_law.initial_state(batch, self.dtype)
 
-    def controls(self, t: Tensor, X: Tensor, u1: Tensor, z: Tensor | None = None) -> Controls:
+    def controls(
+        self,
+        t: Tensor,
+        X: Tensor,
+        u1: Tensor,
+        z: Tensor | None = None,
+        plants: NormalFormPlant | None = None,
+        reference: Reference | None = None,
+    ) -> Controls:
         """Controls at time t (shape [B]) for the stacked state X, given the held u1 (and the
-        law's state z)."""
+        law's state z); `plants` and `reference` per copy as in `advance`."""
         tt = t.unsqueeze(-1)
-        u_both = self.smc.control(tt, X)
+        u_both = self.smc.control(tt, X, reference)
         u_hat, u_hat_model = u_both[..., ORIGINAL], u_both[..., SIMPLIFIED]
+        per_copy = {}  # only when given: a law of the older signature still runs without them
+        if reference is not None:
+            per_copy["reference"] = reference
+        if plants is not None and self.law == "oracle":
+            per_copy["true"] = self.truth_of(plants)
         u, u1, z_rate = self.control_law(
-            t, X[..., ORIGINAL, :], X[..., SIMPLIFIED, :], u_hat, u_hat_model, u1, z
+            t, X[..., ORIGINAL, :], X[..., SIMPLIFIED, :], u_hat, u_hat_model, u1, z, **per_copy
         )
         return Controls(u_hat=u_hat, u1=u1, u=u, u_hat_model=u_hat_model, z_rate=z_rate)
 
@@ -96,17 +115,19 @@ class CoupledPlants:
         u1: Tensor,
         z: Tensor | None = None,
         plants: NormalFormPlant | None = None,
+        reference: Reference | None = None,
     ) -> tuple[Tensor, Tensor, Tensor | None]:
         """One sample: (t, X, z) -> (t + ts, X', z'), u1 of shape [B] held throughout.
 
         `plants` replaces the stacked (truth, model) pair, e.g. with per-copy randomised truth
-        parameters of shape [B, 2] (rlsmc/training/env.py); the laws still use the configured
-        plants.
+        parameters of shape [B, 2] (rlsmc/training/env.py); the laws keep the configured model,
+        the oracle law takes the copies' truths. `reference` replaces the reference of û on
+        both plants (and of the laws built on it): per copy, fields [B]; it runs eager.
         The original plant receives sat(u) + d(t), held over the substep like u, and its x_n'
         gains Δf + δg·G·(sat(u) + d) (rlsmc/dynamics/uncertainty.py)."""
-        if self._advance is not None:
+        if self._advance is not None and reference is None:
             return self._advance(t, X, u1, z, plants)
-        return self._advance_eager(t, X, u1, z, plants)
+        return self._advance_eager(t, X, u1, z, plants, reference)
 
     def _advance_eager(
         self,
@@ -115,12 +136,13 @@ class CoupledPlants:
         u1: Tensor,
         z: Tensor | None = None,
         plants: NormalFormPlant | None = None,
+        reference: Reference | None = None,
     ) -> tuple[Tensor, Tensor, Tensor | None]:
         stacked = self._plants if plants is None else plants
         unc = self.uncertainty
         for j in range(self.substeps):
             tj = t + j * self.h
-            c = self.controls(tj, X, u1, z)
+            c = self.controls(tj, X, u1, z, plants, reference)
             U = torch.stack([unc.actuate(tj, c.u), c.u_hat_model], dim=-1)
 
             def rhs(tau: Tensor, Z: Tensor, U: Tensor = U) -> Tensor:
@@ -159,6 +181,26 @@ class CoupledPlants:
             },
         )
 
+    def with_truths(self, truths: list[NormalFormPlant]) -> NormalFormPlant:
+        """The stacked pair with copy i's truth truths[i] (the model beside each): scalar
+        parameters [B, 2], sequence parameters [B, 2, m]."""
+        pairs = [stack(true, self.model, dtype=self.dtype) for true in truths]
+        return dataclasses.replace(
+            self._plants,
+            **{k: torch.stack([getattr(p, k) for p in pairs]) for k in self.true.params()},
+        )
+
+    def truth_of(self, plants: NormalFormPlant) -> NormalFormPlant:
+        """Row ORIGINAL of a stacked pair: the truth (per copy when the pair is)."""
+        seq = {k for k, v in self.true.params().items() if isinstance(v, list | tuple)}
+        return dataclasses.replace(
+            plants,
+            **{
+                k: getattr(plants, k)[..., ORIGINAL, :] if k in seq else getattr(plants, k)[..., 0]
+                for k in self.true.params()
+            },
+        )
+
     def error(self, X: Tensor) -> Tensor:
         return X[..., ORIGINAL, :] - X[..., SIMPLIFIED, :]
 
@@ -166,9 +208,13 @@ class CoupledPlants:
         """σ = Σ a_i e_i on the error system."""
         return sigma(self.smc.a, self.error(X))
 
-    def sigma_hat(self, t: Tensor, X: Tensor) -> Tensor:
+    def sigma_hat(self, t: Tensor, X: Tensor, reference: Reference | None = None) -> Tensor:
         """σ̂ of the simplified closed loop (its tracking surface)."""
-        return self.smc.sigma(t, X[..., SIMPLIFIED, :])
+        return self.smc.sigma(t, X[..., SIMPLIFIED, :], reference)
+
+    def reference_of(self, reference: Reference | None = None) -> Reference:
+        """The reference a copy tracks: the given per-copy one, else the designed one."""
+        return self.smc.reference if reference is None else reference
 
 
 DTYPES = {"float64": torch.float64, "float32": torch.float32}

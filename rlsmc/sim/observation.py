@@ -8,6 +8,7 @@ from collections.abc import Sequence
 import torch
 from torch import Tensor
 
+from rlsmc.dynamics.reference import Reference
 from rlsmc.sim.coupled import ORIGINAL, SIMPLIFIED, CoupledPlants
 
 FEATURES = ("e", "x", "x_hat", "ref", "t")
@@ -32,11 +33,12 @@ def observe(
     t: Tensor,
     X: Tensor,
     generator: torch.Generator | None = None,
+    reference: Reference | None = None,
 ) -> Tensor:
     """The observation for state (t [B], X [B, 2, n]) as a float32 tensor [B, obs_dim].
 
     e and x come from the measured x (uncertainty.noise_std, noise drawn from `generator`);
-    x̂, the reference and t are exact."""
+    x̂, the reference (`reference` per copy, else the designed one) and t are exact."""
     x = plants.uncertainty.measure(X[..., ORIGINAL, :], generator)
     parts = []
     for feat in features:
@@ -47,7 +49,7 @@ def observe(
         elif feat == "x_hat":
             parts.append(X[..., SIMPLIFIED, :])
         elif feat == "ref":
-            parts.append(plants.smc.reference.derivatives(t, plants.order))
+            parts.append(plants.reference_of(reference).derivatives(t, plants.order))
         elif feat == "t":
             parts.append(t.unsqueeze(-1))
     return torch.cat(parts, dim=-1).to(torch.float32)

@@ -17,6 +17,7 @@ import torch
 from torch import Tensor
 
 from rlsmc.dynamics.plants.base import NormalFormPlant
+from rlsmc.dynamics.reference import Reference
 from rlsmc.sim.coupled import CoupledPlants
 
 BOUND_ON = ("step", "return")
@@ -86,12 +87,14 @@ def transition(
     z: Tensor | None = None,
     stacked: NormalFormPlant | None = None,
     u1_charged: Tensor | None = None,
+    reference: Reference | None = None,
 ) -> Step:
     """One sample from (t [B], X [B, 2, n]) under the held u1 [B] (law state z; `stacked`: per-copy
-    truth parameters, CoupledPlants.randomised); ret [B] and steps [B] are the episode's so far.
-    `u1_charged` is what q_u·u1² charges when it is not u1 itself (a model-based law's u − û)."""
+    truth parameters, CoupledPlants.randomised / with_truths; `reference`: per-copy reference);
+    ret [B] and steps [B] are the episode's so far. `u1_charged` is what q_u·u1² charges when it
+    is not u1 itself (a model-based law's u − û)."""
     u1_finite = torch.nan_to_num(u1, nan=0.0, posinf=0.0, neginf=0.0)
-    t_next, X_next, z_next = plants.advance(t, X, u1_finite, z, plants=stacked)
+    t_next, X_next, z_next = plants.advance(t, X, u1_finite, z, plants=stacked, reference=reference)
     lim = rules.divergence_bound
     bad_state = ~torch.isfinite(X_next).all(-1).all(-1) | (X_next.abs().amax((-2, -1)) > lim)
     diverged = bad_state | ~torch.isfinite(u1)
