@@ -1,6 +1,7 @@
 # Primary config of scripts/evaluate.py: the training config plus what to evaluate.
 defaults:
   - train
+  - suite: null        # suite=<name>: also evaluate on conf/suite/<name>.yaml (docs/evaluation.md)
   - _self_
 
 # nominal (u1 = 0) | oracle (SMC on the true plant) | boundary_layer | super_twisting (baselines on

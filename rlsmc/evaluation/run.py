@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import torch
 from omegaconf import DictConfig
 
-from rlsmc.config.schema import STR, TRAIN, one_of, optional, validate_config
+from rlsmc.config.schema import STR, TRAIN, Omittable, Type, one_of, optional, validate_config
 from rlsmc.control import LAWS
 from rlsmc.evaluation.policy_io import load_policy
 from rlsmc.evaluation.rollout import (
@@ -17,12 +19,22 @@ from rlsmc.evaluation.rollout import (
     write_evaluation,
     zero_policy,
 )
+from rlsmc.evaluation.suite_eval import SuiteEvaluator
+from rlsmc.evaluation.suites import make_suite
 from rlsmc.runtime.errors import ConfigError
+from rlsmc.runtime.io import write_json
 from rlsmc.sim.physics import make_loop, make_physics
 
 CONTROLLERS = (*LAWS, "policy")
-# conf/evaluate.yaml: the training config plus what to evaluate.
-SCHEMA = {**TRAIN, "controller": one_of(CONTROLLERS), "policy": {"run_dir": optional(STR)}}
+# conf/evaluate.yaml: the training config plus what to evaluate; `suite` (suite=<name>: the
+# node of conf/suite/<name>.yaml, checked by make_suite) is absent with suite=null.
+SUITE = Type("a suite node (conf/suite/<name>.yaml)", lambda v: isinstance(v, dict))
+SCHEMA = {
+    **TRAIN,
+    "controller": one_of(CONTROLLERS),
+    "policy": {"run_dir": optional(STR)},
+    "suite": Omittable(SUITE),
+}
 
 
 def make_controller(cfg: DictConfig) -> Controller:
@@ -42,7 +54,9 @@ def make_controller(cfg: DictConfig) -> Controller:
 
 def evaluate(cfg: DictConfig) -> dict:
     """Evaluate cfg.controller from cfg.eval.x0 (flat metrics, trajectory.csv) and from every
-    named start of cfg.eval.starts (metrics.json: starts.<name>); writes into the run dir."""
+    named start of cfg.eval.starts (metrics.json: starts.<name>); with suite=<name> also on the
+    suite's cases (suite_<name>.json; metrics.json: suites.<name>, its aggregates); writes
+    into the run dir."""
     validate_config(cfg, SCHEMA)
     torch.set_num_threads(int(cfg.threads))
     controller = make_controller(cfg)
@@ -58,11 +72,19 @@ def evaluate(cfg: DictConfig) -> dict:
         if len(x0) != loop.order:
             raise ConfigError(f"eval.starts.{name}={x0}: needs {loop.order} values")
     horizon = int(cfg.eval.horizon)
+    suite = make_suite(cfg.suite, cfg) if cfg.get("suite") is not None else None
     traj, metrics = evaluate_start(
         loop, controller.policy, cfg.env, cfg.eval.x0, cfg.eval.xhat0, horizon, tol
     )
     metrics["controller"] = cfg.controller
     named = rollout_starts(loop, controller.policy, starts, cfg.eval.xhat0, horizon, cfg.env)
     metrics["starts"] = {name: start_metrics(loop, tr, tol) for name, tr in named.items()}
+    if suite is not None:
+        nominal = make_loop(cfg, physics, law="nominal", compile=False)
+        threshold = float(cfg.trainer.threshold_rms_e1)
+        ev = SuiteEvaluator(suite, loop, nominal, horizon, cfg.env, tol, threshold)
+        report = ev(controller.policy, cfg.controller)
+        write_json(Path(cfg.paths.output_dir) / f"suite_{suite.name}.json", report)
+        metrics["suites"] = {suite.name: report["aggregates"]}
     write_evaluation(cfg.paths.output_dir, traj, metrics)
     return metrics

@@ -111,8 +111,8 @@ def _first(values) -> float | None:
 
 def run_values(metrics: dict) -> dict[str, float | None]:
     """The reported numbers of one run's metrics.json."""
-    if "final" in metrics:  # a training run
-        starts = metrics["final"]
+    if "final" in metrics:  # a training run (final.suites: suite aggregates, not a start)
+        starts = {k: v for k, v in metrics["final"].items() if k != "suites"}
     elif "starts" in metrics:  # an evaluation run
         starts = metrics["starts"]
     else:  # an evaluation run from before named starts: its eval.x0
