@@ -6,6 +6,12 @@ threshold_rms_e1: 0.1  # episodes_to_threshold: first evaluated episode with RMS
 # Policy exported and finally evaluated: the last one, or the best periodic evaluation's
 # (selected on RMS e1 from the training start; the generalisation start stays held out).
 keep: last
+# Held-out suites (conf/suite/, docs/evaluation.md). selection_suite: evaluated at every periodic
+# evaluation (eval/<name>/… in TensorBoard), and keep=best selects by its median RMS e1 (ties:
+# p90) instead of the training start. report_suites: evaluated once, on the kept policy
+# (metrics.json final.suites.<name>, suite_<name>.{json,md,png}); never used for selection.
+selection_suite: null  # e.g. validation
+report_suites: []      # e.g. [test]
 checkpoint_every: 10   # episodes between checkpoints (0: none)
 resume: null           # a run dir to continue
 progress: true         # progress bar on stderr

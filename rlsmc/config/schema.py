@@ -247,6 +247,8 @@ TRAIN: Node = {
         "eval_every": INT,
         "threshold_rms_e1": NUM,
         "keep": STR,  # last | best (checked by train)
+        "selection_suite": Omittable(optional(STR)),  # conf/suite/ names (checked by train)
+        "report_suites": Omittable(list_of(STR)),
         "checkpoint_every": INT,
         "resume": optional(STR),
         "progress": BOOL,

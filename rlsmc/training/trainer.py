@@ -22,6 +22,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from rlsmc.agent.factory import STORED_KEYS, build_agent
 from rlsmc.config.schema import validate_config
+from rlsmc.evaluation.aggregates import selection_key
 from rlsmc.evaluation.policy_io import export_run_policy
 from rlsmc.evaluation.rollout import (
     Controller,
@@ -31,8 +32,11 @@ from rlsmc.evaluation.rollout import (
     write_evaluation,
     zero_policy,
 )
+from rlsmc.evaluation.suite_eval import SuiteEvaluator
+from rlsmc.evaluation.suites import Suite, load_suite_node, make_suite
 from rlsmc.reporting.figures import write_figures
 from rlsmc.reporting.plots import closed_loop_figure, returns_figure
+from rlsmc.reporting.suite_report import write_suite_report
 from rlsmc.runtime.errors import ConfigError
 from rlsmc.runtime.hparams import hparam_metrics, run_hparams
 from rlsmc.runtime.io import write_json
@@ -59,6 +63,7 @@ class Counters:
     diverged_episodes: int = 0
     episodes_to_threshold: int | None = None
     best_rms_e1: float = float("inf")  # best deterministic RMS e1 from the training start
+    best_validation: list[float] | None = None  # with a selection suite: its best (median, p90)
     best_episode: int | None = None
     wall_time_s: float = 0.0
     returns: list[float] = dataclasses.field(default_factory=list)
@@ -86,6 +91,9 @@ def train(cfg: DictConfig) -> dict:
     agent = build_agent(cfg, env, physics, device)
     actor, explore, buffer = agent.actor, agent.explore, agent.buffer
     eval_starts = _eval_starts(cfg, loop.order)
+    selection, report_suites = _suites(cfg)
+    selection_ev = _suite_evaluator(cfg, loop, selection) if selection is not None else None
+    suite_reports: dict[str, dict] = {}  # the latest report of each suite evaluated
 
     out = Path(cfg.trainer.resume) if resume is not None else Path(cfg.paths.output_dir)
     counters = Counters()
@@ -112,9 +120,22 @@ def train(cfg: DictConfig) -> dict:
             logger if log else None,
             out=out_dir,
         )
-        rms = results["train_start"]["rms_e"][0]
-        if rms < counters.best_rms_e1:  # NaN never wins
-            counters.best_rms_e1, counters.best_episode = rms, counters.episodes
+        if selection_ev is None:
+            rms = results["train_start"]["rms_e"][0]
+            improved = rms < counters.best_rms_e1  # NaN never wins
+            if improved:
+                counters.best_rms_e1 = rms
+        else:  # trainer.selection_suite: its (median, p90) RMS e1 selects (aggregates.py)
+            report = suite_reports[selection_ev.name] = selection_ev(policy, "policy")
+            overall = report["aggregates"]["overall"]
+            if log:
+                logger.scalars(_suite_scalars(selection_ev.name, overall), counters.env_steps)
+            key = selection_key(overall)
+            improved = key < tuple(counters.best_validation or (float("inf"),) * 2)
+            if improved:
+                counters.best_validation = list(key)
+        if improved:
+            counters.best_episode = counters.episodes
             best["actor"] = {k: v.detach().clone() for k, v in actor.module.state_dict().items()}
         return results
 
@@ -201,6 +222,13 @@ def train(cfg: DictConfig) -> dict:
     if keep_best and "actor" in best:
         actor.module.load_state_dict(best["actor"])
         final = evaluate(out_dir=out, log=False)
+    if selection_ev is not None or report_suites:  # once, after selection: the kept policy
+        for suite in report_suites:
+            suite_reports[suite.name] = _suite_evaluator(cfg, loop, suite)(policy, "policy")
+        for name, report in suite_reports.items():
+            write_json(out / f"suite_{name}.json", report)
+            write_suite_report(out / f"suite_{name}.json")
+        final["suites"] = {name: r["aggregates"] for name, r in suite_reports.items()}
     counters.wall_time_s = time.perf_counter() - t_wall0
     export_run_policy(out, actor, env, cfg, loop.order)
     if cfg.figures.write:
@@ -275,6 +303,34 @@ def _eval_starts(cfg, order: int) -> dict[str, list[float]]:
         if len(x0) != order:
             raise ConfigError(f"eval.starts.{name}={x0}: needs {order} values")
     return starts
+
+
+def _suites(cfg) -> tuple[Suite | None, list[Suite]]:
+    """trainer.selection_suite and trainer.report_suites, checked before training: no reported
+    case may be a case of the selection suite."""
+    name = cfg.trainer.get("selection_suite")
+    names = list(cfg.trainer.get("report_suites") or [])
+    selection = make_suite(load_suite_node(name, "trainer.selection_suite"), cfg) if name else None
+    reports = [make_suite(load_suite_node(n, "trainer.report_suites"), cfg) for n in names]
+    selecting = {} if selection is None else {c.key(): c.name for c in selection.cases}
+    for suite in reports:
+        for case in suite.cases:
+            if case.key() in selecting:
+                raise ConfigError(
+                    f"trainer.report_suites={names}: case {case.name} of suite {suite.name} is"
+                    f" case {selecting[case.key()]} of the selection suite {selection.name}"
+                )
+    return selection, reports
+
+
+def _suite_evaluator(cfg, loop, suite: Suite) -> SuiteEvaluator:
+    tol, threshold = make_tolerances(cfg.eval), float(cfg.trainer.threshold_rms_e1)
+    return SuiteEvaluator(suite, loop, loop, int(cfg.eval.horizon), cfg.env, tol, threshold)
+
+
+def _suite_scalars(name: str, agg: dict) -> dict[str, float]:
+    keys = ("median_rms_e1", "p90_rms_e1", "worst_rms_e1", "frac_below_threshold", "failures")
+    return {f"eval/{name}/{k}": agg[k] for k in keys}
 
 
 def _evaluate(cfg, loop, policy, starts, nominal, counters, logger, out: Path | None = None):

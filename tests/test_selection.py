@@ -1,0 +1,103 @@
+"""Training selects on the validation suite and reports the test suite once, after selection:
+no test case is ever read before the policy is kept, and altering the test cases changes
+nothing of the training or of the kept policy."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from omegaconf import OmegaConf
+
+from rlsmc.evaluation.aggregates import selection_key
+from rlsmc.evaluation.suite_eval import SuiteEvaluator
+from rlsmc.runtime.errors import ConfigError
+from rlsmc.training.trainer import _suites, train
+
+from .conftest import CONF, compose_config
+
+EPISODES = 5  # periodic evaluations after episodes 1..4, the final one after episode 5
+
+
+def _train(out: Path, report: str) -> dict:
+    cfg = compose_config(
+        "train",
+        [
+            "+exp=smoke",
+            f"trainer.episodes={EPISODES}",
+            "trainer.eval_every=1",
+            "trainer.checkpoint_every=0",
+            "trainer.keep=best",
+            "trainer.selection_suite=validation",
+            f"trainer.report_suites=[{report}]",
+        ],
+        out,
+    )
+    return train(cfg)
+
+
+def test_selection_reads_validation_only_and_the_test_suite_never_selects(tmp_path, monkeypatch):
+    calls: list[tuple[str, dict]] = []
+    evaluate = SuiteEvaluator.__call__
+
+    def recording(self, policy, controller):
+        report = evaluate(self, policy, controller)
+        calls.append((self.name, report["aggregates"]["overall"]))
+        return report
+
+    monkeypatch.setattr(SuiteEvaluator, "__call__", recording)
+    altered = OmegaConf.load(CONF / "suite" / "test.yaml")  # other test cases, same name
+    altered.groups.grid.grid = {"x1": [-1.9, 1.9, 3], "x2": [-0.3, 0.3, 2]}
+    altered.groups.plants.cases[0].plant.truth.m = 0.5
+    OmegaConf.save(altered, tmp_path / "altered_test.yaml")
+
+    runs, logs = {}, {}
+    for name, report in (("test", "test"), ("altered", str(tmp_path / "altered_test.yaml"))):
+        calls.clear()
+        runs[name] = _train(tmp_path / name, report)
+        logs[name] = list(calls)
+        names = [n for n, _ in calls]
+        # the test suite: once, after every validation evaluation (the loop's and the final ones)
+        assert names[-1] == "test" and names.count("test") == 1
+        assert set(names[:-1]) == {"validation"}
+        # kept: the best (median, p90) of the validation evaluations of episodes 1..5
+        keys = [selection_key(agg) for _, agg in calls[:EPISODES]]
+        assert runs[name]["policy_episode"] == 1 + keys.index(min(keys))
+        assert runs[name]["final"]["suites"]["validation"]["overall"] == calls[-2][1]
+        assert runs[name]["final"]["suites"]["test"]["overall"] == calls[-1][1]
+        for suite in ("validation", "test"):
+            for ext in ("json", "md"):
+                assert (tmp_path / name / f"suite_{suite}.{ext}").is_file()
+
+    a, b = runs["test"], runs["altered"]
+    assert a["final"]["suites"]["test"]["overall"]["cases"] == 75
+    assert b["final"]["suites"]["test"]["overall"]["cases"] == 3 * 2 + 11
+    assert a["policy_episode"] == b["policy_episode"]
+    assert a["episode_returns"] == b["episode_returns"]
+    assert a["final"]["train_start"] == b["final"]["train_start"]
+    assert a["final"]["suites"]["validation"] == b["final"]["suites"]["validation"]
+    assert logs["test"][:-1] == logs["altered"][:-1]
+    pa = json.loads((tmp_path / "test" / "suite_validation.json").read_text())
+    pb = json.loads((tmp_path / "altered" / "suite_validation.json").read_text())
+    assert pa == pb
+    # the validation aggregates in TensorBoard: after episodes 1..4 and the final evaluation
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    acc = EventAccumulator(str(tmp_path / "test" / "tb"))
+    acc.Reload()
+    for key in ("median_rms_e1", "p90_rms_e1", "worst_rms_e1", "frac_below_threshold", "failures"):
+        values = [e.value for e in acc.Scalars(f"eval/validation/{key}")]
+        assert values == pytest.approx([agg[key] for _, agg in logs["test"][:EPISODES]])
+
+
+def test_a_reported_case_may_not_be_a_selection_case():
+    cfg = compose_config(
+        "train",
+        ["+exp=paper", "trainer.selection_suite=validation", "trainer.report_suites=[validation]"],
+    )
+    with pytest.raises(ConfigError, match=r"trainer\.report_suites=.*selection suite validation"):
+        _suites(cfg)
+    cfg = compose_config("train", ["+exp=paper", "trainer.report_suites=[nope]"])
+    with pytest.raises(ConfigError, match=r"trainer\.report_suites=nope: no suite"):
+        _suites(cfg)
