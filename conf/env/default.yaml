@@ -22,3 +22,7 @@ features: [e]
 # |state| above this, or a non-finite state or action, ends the episode as diverged.
 divergence_bound: 1000.0
 compile: false         # true: torch.compile the sample step (integrator + laws), docs/bench
+# Per episode and copy, a reference drawn from a family instead of `reference` (null: off), e.g.
+# {sine: {amplitude: [0.7, 1.5], omega: [0.7, 2.0]}, smooth_step: {weight: 0.25, end: [0, 1]}}:
+# class by weight, each [low, high] field uniform (rlsmc/dynamics/reference_draws.py).
+reference_draws: null

@@ -54,6 +54,10 @@ def _is_int(v: Any) -> bool:
     return isinstance(v, int) and not isinstance(v, bool)
 
 
+def _is_map(v: Any) -> bool:
+    return isinstance(v, dict)
+
+
 def _is_num(v: Any) -> bool:
     return isinstance(v, int | float) and not isinstance(v, bool)
 
@@ -205,6 +209,10 @@ TRAIN: Node = {
         "features": list_of(one_of(FEATURES)),
         "divergence_bound": NUM,
         "compile": BOOL,
+        # checked by rlsmc/dynamics/reference_draws.py
+        "reference_draws": Omittable(
+            optional(Type("a mapping of references to their draws", _is_map))
+        ),
     },
     "uncertainty": {
         "delta_f": {

@@ -12,6 +12,7 @@ import warnings
 from pathlib import Path
 
 import torch
+from omegaconf import OmegaConf
 
 from rlsmc.runtime.errors import ConfigError
 from rlsmc.runtime.io import atomic_open, write_json
@@ -99,5 +100,8 @@ def export_run_policy(out: Path, actor, env, cfg, order: int) -> None:
         "ts": float(cfg.env.ts),
         "forward": "forward(obs: Tensor[B, obs_dim] float32) -> Tensor[B, 1] (u1)",
     }
+    draws = cfg.env.get("reference_draws")
+    if draws is not None:  # trained on references drawn per episode, not only cfg.reference
+        meta["reference_draws"] = OmegaConf.to_container(draws, resolve=True)
     save_policy(out, module, example, meta)
     actor.module.to(cfg.device)

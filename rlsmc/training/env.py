@@ -6,6 +6,8 @@ the reference and t, in the order given by `features`). Reward at the next sampl
 r_k = −Σ q_i e_i(k+1)² − q_u u1(k)² (paper eq. 20). Episodes are truncated after `horizon`
 samples and terminated when the reward (bound_on=step, paper Sec. V text) or the running return
 (bound_on=return, paper Algorithm 1) falls below `bound`, or when the plant diverges.
+With env.reference_draws each copy tracks its own reference, drawn per episode
+(rlsmc/dynamics/reference_draws.py).
 """
 
 from __future__ import annotations
@@ -14,11 +16,13 @@ from collections.abc import Sequence
 from typing import Literal
 
 import torch
+from omegaconf import OmegaConf
 from tensordict import TensorDict, TensorDictBase
 from torch import Tensor
 from torchrl.data import Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
+from rlsmc.dynamics.reference_draws import ReferenceFamily, make_reference_family
 from rlsmc.dynamics.uncertainty import draw_parameters
 from rlsmc.sim.coupled import CoupledPlants
 from rlsmc.sim.observation import FEATURES, observation_layout, observe
@@ -44,6 +48,7 @@ class CoupledPlantEnv(EnvBase):
         features: Sequence[str] = ("e",),
         divergence_bound: float = 1e3,
         device: str | torch.device = "cpu",
+        references: ReferenceFamily | None = None,
     ) -> None:
         super().__init__(batch_size=torch.Size([batch_size]), device=device)
         n = plants.order
@@ -57,12 +62,18 @@ class CoupledPlantEnv(EnvBase):
         # Per-episode randomisation of the truth (uncertainty.randomise): the draws travel in the
         # tensordict ("plant_params" [B, k]), so a saved carrier resumes the same episodes.
         self.ranges = dict(plants.uncertainty.randomise)
+        # Per-episode references (env.reference_draws): "reference_params" [B, width] likewise.
+        self.references = references
         obs_dim = len(observation_layout(self.features, n))
         B = (batch_size,)
         extra = {}
         if self.ranges:
             extra["plant_params"] = Unbounded(
                 shape=(*B, len(self.ranges)), dtype=plants.dtype, device=device
+            )
+        if references is not None:
+            extra["reference_params"] = Unbounded(
+                shape=(*B, references.width), dtype=plants.dtype, device=device
             )
         self.observation_spec = Composite(
             **extra,
@@ -112,10 +123,18 @@ class CoupledPlantEnv(EnvBase):
             if mask is not None and tensordict is not None and "plant_params" in tensordict.keys():
                 P = torch.where(~mask.reshape(B, 1), tensordict["plant_params"], P)
             extra["plant_params"] = P
+        reference = None
+        if self.references is not None:
+            R = self.references.draw(B, self.rng, self.plants.dtype).to(self.device)
+            keep = tensordict is not None and "reference_params" in tensordict.keys()
+            if mask is not None and keep:
+                R = torch.where(~mask.reshape(B, 1), tensordict["reference_params"], R)
+            extra["reference_params"] = R
+            reference = self.references.reference(R)
         return TensorDict(
             {
                 **extra,
-                "observation": observe(self.plants, self.features, t, X, self.rng),
+                "observation": observe(self.plants, self.features, t, X, self.rng, reference),
                 "state": X,
                 "time": t.unsqueeze(-1),
                 "episode_return": ret,
@@ -137,13 +156,19 @@ class CoupledPlantEnv(EnvBase):
             P = tensordict["plant_params"]
             extra["plant_params"] = P
             stacked = self.plants.randomised(dict(zip(self.ranges, P.unbind(-1), strict=True)))
+        reference = None
+        if self.references is not None:
+            extra["reference_params"] = tensordict["reference_params"]
+            reference = self.references.reference(extra["reference_params"])
         ret = tensordict["episode_return"].squeeze(-1).to(self.plants.dtype)
         steps = tensordict["step_count"].squeeze(-1)
-        s = transition(self.plants, self.rules, t, X, u1, ret, steps, stacked=stacked)
+        s = transition(
+            self.plants, self.rules, t, X, u1, ret, steps, stacked=stacked, reference=reference
+        )
         return TensorDict(
             {
                 **extra,
-                "observation": observe(self.plants, self.features, s.t, s.X, self.rng),
+                "observation": observe(self.plants, self.features, s.t, s.X, self.rng, reference),
                 "state": s.X,
                 "time": s.t.unsqueeze(-1),
                 "episode_return": s.ret.unsqueeze(-1).float(),
@@ -194,6 +219,11 @@ def make_env(cfg, plants: CoupledPlants, device: str | torch.device = "cpu") -> 
         raise ConfigError(f"env.features={list(cfg.features)}: each must be one of {FEATURES}")
     if not float(cfg.divergence_bound) > 0:
         raise ConfigError(f"env.divergence_bound={cfg.divergence_bound}: must be > 0")
+    draws = cfg.get("reference_draws")
+    references = None
+    if draws is not None:
+        node = OmegaConf.to_container(draws, resolve=True) if OmegaConf.is_config(draws) else draws
+        references = make_reference_family(node, plants.smc.reference)
     return CoupledPlantEnv(
         plants,
         batch_size=cfg.batch_size,
@@ -208,4 +238,5 @@ def make_env(cfg, plants: CoupledPlants, device: str | torch.device = "cpu") -> 
         features=list(cfg.features),
         divergence_bound=float(cfg.divergence_bound),
         device=device,
+        references=references,
     )
