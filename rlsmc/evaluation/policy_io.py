@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 import torch
+from omegaconf import OmegaConf
 
 from rlsmc.agent.networks import ACTOR_CLASSES, actor_from_spec
 from rlsmc.runtime.errors import ConfigError
@@ -247,5 +248,8 @@ def export_run_policy(out: Path, actor, env, cfg, order: int) -> None:
         "ts": float(cfg.env.ts),
         "forward": "forward(obs: Tensor[B, obs_dim] float32) -> Tensor[B, 1] (u1)",
     }
+    draws = cfg.env.get("reference_draws")
+    if draws is not None:  # trained on references drawn per episode, not only cfg.reference
+        meta["reference_draws"] = OmegaConf.to_container(draws, resolve=True)
     save_policy(out, module, example, meta)
     actor.module.to(cfg.device)

@@ -45,6 +45,7 @@ from rlsmc.training.divergence import DivergenceWarnings
 from rlsmc.training.env import make_env
 from rlsmc.training.periodic_eval import eval_starts, evaluate_policy
 from rlsmc.training.progress import Counters, progress_bar, time_scalars
+from rlsmc.training.selection import Selection
 
 
 def train(cfg: DictConfig) -> dict:
@@ -78,6 +79,7 @@ class Trainer:
         self.env.set_seed(int(cfg.seed))
         self.agent = build_agent(cfg, self.env, physics, self.device)
         self.eval_starts = eval_starts(cfg, self.loop.order)
+        self.selection = Selection(cfg, self.loop)
 
         self.out = Path(cfg.trainer.resume) if resume is not None else Path(cfg.paths.output_dir)
         self.counters = Counters()
@@ -202,8 +204,8 @@ class Trainer:
 
     def evaluate(self, out_dir: Path | None = None, log: bool = True) -> dict:
         """The policy from every eval start (rlsmc/training/periodic_eval.py); notes the first
-        episode reaching trainer.threshold_rms_e1 and keeps the best actor (RMS e1 from the
-        training start)."""
+        episode reaching trainer.threshold_rms_e1 and keeps the best actor: by RMS e1 from the
+        training start, or with trainer.selection_suite by that suite's (median, p90) RMS e1."""
         c = self.counters
         logger = self.logger if log else None
         results = evaluate_policy(
@@ -219,8 +221,17 @@ class Trainer:
         rms = results["train_start"]["rms_e"][0]
         if c.episodes_to_threshold is None and rms <= float(self.cfg.trainer.threshold_rms_e1):
             c.episodes_to_threshold = c.episodes
-        if rms < c.best_rms_e1:  # NaN never wins
-            c.best_rms_e1, c.best_episode = rms, c.episodes
+        if self.selection.suite is None:
+            improved = rms < c.best_rms_e1  # NaN never wins
+            if improved:
+                c.best_rms_e1 = rms
+        else:  # rlsmc/training/selection.py
+            key = self.selection.score(self.policy, logger, c.env_steps)
+            improved = key < tuple(c.best_validation or (float("inf"),) * 2)
+            if improved:
+                c.best_validation = list(key)
+        if improved:
+            c.best_episode = c.episodes
             weights = self.agent.actor.module.state_dict()
             self.best["actor"] = {k: v.detach().clone() for k, v in weights.items()}
         return results
@@ -233,12 +244,14 @@ class Trainer:
 
     def finish(self, loop_s: dict[str, float]) -> dict:
         """Final deterministic evaluation (of the last policy, or of the best evaluated one when
-        trainer.keep=best: selected on the training start only), exports and the run's metrics."""
+        trainer.keep=best), the report suites, exports and the run's metrics."""
         cfg, c, out, actor = self.cfg, self.counters, self.out, self.agent.actor
         final = self.evaluate(out_dir=None if self.keep_best else out)
         if self.keep_best and "actor" in self.best:
             actor.module.load_state_dict(self.best["actor"])
             final = self.evaluate(out_dir=out, log=False)
+        if self.selection.active:  # once, after selection: the kept policy
+            final["suites"] = self.selection.report(self.policy, out)
         c.wall_time_s = time.perf_counter() - self.t_wall0
         export_run_policy(out, actor, self.env, cfg, self.loop.order)
         if cfg.figures.write:

@@ -1,0 +1,75 @@
+"""Model selection on a held-out suite and the reports of the kept policy (docs/evaluation.md).
+
+`trainer.selection_suite` (validation) is evaluated at every periodic evaluation: its overall
+(median, p90) RMS e1 selects the kept actor under `trainer.keep=best`. `trainer.report_suites`
+(test) are evaluated once, on the policy finally kept, and never select: a reported case that
+is also a case of the selection suite is refused before training.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+from rlsmc.evaluation.aggregates import selection_key
+from rlsmc.evaluation.rollout import make_tolerances
+from rlsmc.evaluation.suite_eval import SuiteEvaluator
+from rlsmc.evaluation.suites import Suite, load_suite_node, make_suite
+from rlsmc.reporting.suite_report import write_suite_report
+from rlsmc.runtime.errors import ConfigError
+from rlsmc.runtime.io import write_json
+
+SCALARS = ("median_rms_e1", "p90_rms_e1", "worst_rms_e1", "frac_below_threshold", "failures")
+
+
+class Selection:
+    def __init__(self, cfg, loop) -> None:
+        self.cfg, self.loop = cfg, loop
+        name = cfg.trainer.get("selection_suite")
+        names = list(cfg.trainer.get("report_suites") or [])
+        self.suite = (
+            make_suite(load_suite_node(name, "trainer.selection_suite"), cfg) if name else None
+        )
+        self.reported = [
+            make_suite(load_suite_node(n, "trainer.report_suites"), cfg) for n in names
+        ]
+        selecting = {} if self.suite is None else {c.key(): c.name for c in self.suite.cases}
+        for suite in self.reported:
+            for case in suite.cases:
+                if case.key() in selecting:
+                    raise ConfigError(
+                        f"trainer.report_suites={names}: case {case.name} of suite {suite.name}"
+                        f" is case {selecting[case.key()]} of the selection suite"
+                        f" {self.suite.name}"
+                    )
+        self.evaluator = None if self.suite is None else self._evaluator(self.suite)
+        self.reports: dict[str, dict] = {}  # the latest report of each suite evaluated
+
+    @property
+    def active(self) -> bool:
+        return self.suite is not None or bool(self.reported)
+
+    def _evaluator(self, suite: Suite) -> SuiteEvaluator:
+        tol, threshold = make_tolerances(self.cfg.eval), float(self.cfg.trainer.threshold_rms_e1)
+        horizon = int(self.cfg.eval.horizon)
+        return SuiteEvaluator(suite, self.loop, self.loop, horizon, self.cfg.env, tol, threshold)
+
+    def score(self, policy: Callable, logger, step: int) -> tuple[float, float]:
+        """The selection suite's (median, p90) RMS e1 of `policy` (lower is better), logged as
+        eval/<suite>/… against env step `step` unless `logger` is None."""
+        report = self.reports[self.evaluator.name] = self.evaluator(policy, "policy")
+        overall = report["aggregates"]["overall"]
+        if logger is not None:
+            name = self.evaluator.name
+            logger.scalars({f"eval/{name}/{k}": overall[k] for k in SCALARS}, step)
+        return selection_key(overall)
+
+    def report(self, policy: Callable, out: Path) -> dict[str, dict]:
+        """Once, after selection: every report suite on the kept policy (and the selection
+        suite's latest report), written as suite_<name>.{json,md}; {name: aggregates}."""
+        for suite in self.reported:
+            self.reports[suite.name] = self._evaluator(suite)(policy, "policy")
+        for name, report in self.reports.items():
+            write_json(out / f"suite_{name}.json", report)
+            write_suite_report(out / f"suite_{name}.json")
+        return {name: r["aggregates"] for name, r in self.reports.items()}
