@@ -3,14 +3,18 @@
 import hydra
 from omegaconf import DictConfig
 
-from rlsmc.evaluation.run import evaluate
-from rlsmc.runtime.cli import run
+from rlsmc.config.schema import Entry
+from rlsmc.evaluation.run import EvaluateConfig, evaluate
+from rlsmc.runtime.cli import launch, run
+
+CONFIG_PATH, CONFIG_NAME = "../conf", "evaluate"
+ENTRY = Entry(EvaluateConfig)
 
 
-@hydra.main(config_path="../conf", config_name="evaluate", version_base="1.3")
+@hydra.main(config_path=CONFIG_PATH, config_name=CONFIG_NAME, version_base="1.3")
 def main(cfg: DictConfig) -> float:
-    return run(evaluate, cfg, objective=lambda m: m["rms_e"][0])
+    return run(evaluate, cfg, objective=lambda m: m["rms_e"][0], check=ENTRY.check)
 
 
 if __name__ == "__main__":
-    main()
+    launch(main, CONFIG_PATH, CONFIG_NAME, ENTRY)

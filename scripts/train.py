@@ -3,14 +3,19 @@
 import hydra
 from omegaconf import DictConfig
 
-from rlsmc.runtime.cli import run
+from rlsmc.config.schema import Entry, TrainConfig
+from rlsmc.runtime.cli import launch, run
 from rlsmc.training.trainer import train
 
+CONFIG_PATH, CONFIG_NAME = "../conf", "train"
+ENTRY = Entry(TrainConfig)
 
-@hydra.main(config_path="../conf", config_name="train", version_base="1.3")
+
+@hydra.main(config_path=CONFIG_PATH, config_name=CONFIG_NAME, version_base="1.3")
 def main(cfg: DictConfig) -> float:
-    return run(train, cfg, objective=lambda m: m["final"]["train_start"]["rms_e"][0])
+    objective = lambda m: m["final"]["train_start"]["rms_e"][0]  # noqa: E731
+    return run(train, cfg, objective=objective, check=ENTRY.check)
 
 
 if __name__ == "__main__":
-    main()
+    launch(main, CONFIG_PATH, CONFIG_NAME, ENTRY)

@@ -12,13 +12,13 @@ import pytest
 import torch
 from hydra import compose, initialize_config_dir
 
-from rlsmc.config.schema import TRAIN, dataclass_node, validate_config
+from rlsmc.config.schema import TrainConfig, validate_config
 from rlsmc.dynamics.plants import PLANTS
 from rlsmc.dynamics.reference import REFERENCES
-from rlsmc.evaluation.run import SCHEMA as EVALUATE
-from rlsmc.evaluation.run import evaluate
+from rlsmc.evaluation.run import EvaluateConfig, evaluate
 from rlsmc.runtime.cli import run
 from rlsmc.runtime.errors import ConfigError
+from rlsmc.runtime.validate import entries
 from rlsmc.training.trainer import train
 
 from .conftest import CONF, ROOT, compose_config
@@ -44,13 +44,13 @@ BAD_TRAIN = [
     (["env.ts=-0.1"], "env.ts=-0.1", "must be > 0"),
     (["env.substeps=0"], "env.substeps=0", "must be an integer >= 1"),
     (["env.ts=fast"], "env.ts='fast'", "must be a number"),
-    (["env.q=[-1,1]"], "env.q=[-1.0, 1.0]", "each >= 0"),
+    (["env.q=[-1,1]"], "env.q=[-1, 1]", "each must be >= 0"),
     (["env.q_u=-0.5"], "env.q_u=-0.5", "must be >= 0"),
     (["env.features=[e,y]"], "env.features=['e', 'y']", "one of e, x, x_hat, ref, t"),
     (["plant.truth.m=0"], "plant.truth.m=0", "must be > 0"),
     (["plant.model.m=-1"], "plant.model.m=-1", "must be > 0"),
     (["plant.mismatch=50"], "plant.mismatch=50", "plant.truth.m=-9: must be > 0"),
-    (["plant.mismatch=-1"], "plant.mismatch=-1", "must be a number >= 0"),
+    (["plant.mismatch=-1"], "plant.mismatch=-1", "must be >= 0"),
     (["plant.model.m=1e12"], "plant.model: g(0)=1e-12", "|g| must be > 1e-09"),
     (["+plant.truth.mass=1"], "plant.truth.mass=1", "unknown key in plant.truth"),
     (["plant.name=pendulum"], "plant.name='pendulum'", "one of mass_spring_damper"),
@@ -76,6 +76,10 @@ BAD_TRAIN = [
     (["device=gpu"], "device='gpu'", "must be cpu, cuda or cuda:<index>"),
     (["eval.x0=${env.x00}"], "eval.x0: cannot be read", "env.x00"),
     (["+trainr.episodes=1"], "trainr={'episodes': 1}", "did you mean 'trainer'?"),
+    (["eval.x0=[nan,0]"], "eval.x0=[nan, 0]", "every number must be finite"),
+    (["env.ts=inf"], "env.ts=inf", "must be finite"),
+    (["plant.truth.m=1e12"], "plant.truth: g(0)=1e-12", "|g| must be > 1e-09"),
+    (["buffer.capacity=4"], "buffer.capacity=4", "must be >= buffer.batch_size (8)"),
 ]
 
 
@@ -167,12 +171,14 @@ def test_a_typo_inside_a_yaml_file_is_named(tmp_path):
     ids=str,
 )
 def test_every_shipped_config_validates(name, overrides):
-    validate_config(compose_config(name, overrides), EVALUATE if name == "evaluate" else TRAIN)
+    validate_config(
+        compose_config(name, overrides), EvaluateConfig if name == "evaluate" else TrainConfig
+    )
 
 
 def test_every_plant_and_reference_class_has_a_schema():
     for cls in [*PLANTS.values(), *REFERENCES.values()]:
-        assert dataclass_node(cls)
+        assert entries(cls)
 
 
 # -- through the real scripts, in parallel --------------------------------------------------------

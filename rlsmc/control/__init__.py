@@ -4,8 +4,7 @@ The builders here read the `smc` node (rlsmc/control/laws.py holds the laws)."""
 
 from __future__ import annotations
 
-import torch
-
+from rlsmc.control.config import BoundaryLayerConfig, SMCConfig, SuperTwistingConfig
 from rlsmc.control.laws import (
     LAWS,
     BoundaryLayerLaw,
@@ -18,40 +17,25 @@ from rlsmc.control.nominal import NominalSMC
 from rlsmc.control.oracle import OracleSMC
 from rlsmc.control.surface import as_coefficients, sigma, validate_surface
 from rlsmc.runtime.errors import ConfigError
-
-G_MIN = 1e-9  # |g| of the simplified model at x = 0 below this counts as zero
+from rlsmc.runtime.validate import check_node
 
 
 def make_smc(cfg, model, reference) -> NominalSMC:
-    """The nominal SMC on the simplified model from the `smc` node (surface, mu)."""
+    """The nominal SMC on the simplified model from the `smc` node (surface, mu); the model's
+    |g| > 0 is checked with the plants (NormalFormPlant.validate: the law divides by g)."""
+    check_node(cfg, SMCConfig, "smc")
     surface = [float(a) for a in cfg.surface]
     try:
         validate_surface(surface, model.order)
     except ValueError as err:
         raise ConfigError(str(err)) from None
-    if not float(cfg.mu) > 0:
-        raise ConfigError(f"smc.mu={cfg.mu}: must be > 0")
-    g0 = model.g(torch.zeros(()), torch.zeros(model.order, dtype=torch.float64))
-    if not bool((g0.abs() > G_MIN).all()):
-        raise ConfigError(
-            f"plant.model: g(0)={g0.item():g}: |g| must be > {G_MIN:g}"
-            " (the nominal law divides by g)"
-        )
     return NominalSMC(model, reference, as_coefficients(surface), float(cfg.mu))
 
 
 def make_oracle(cfg, true) -> OracleSMC:
     """The SMC on the TRUE plant (perfect knowledge), from the same `smc` node."""
-    if not float(cfg.oracle_eta) > 0:
-        raise ConfigError(f"smc.oracle_eta={cfg.oracle_eta}: must be > 0")
+    check_node(cfg, SMCConfig, "smc")
     return OracleSMC(true, as_coefficients([float(a) for a in cfg.surface]), float(cfg.oracle_eta))
-
-
-def _positive(node, key: str, where: str) -> float:
-    value = node[key]
-    if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
-        raise ConfigError(f"{where}.{key}={value!r}: must be a number > 0")
-    return float(value)
 
 
 def make_law(name: str, cfg, true, model, smc: NominalSMC) -> ControlLaw:
@@ -62,10 +46,12 @@ def make_law(name: str, cfg, true, model, smc: NominalSMC) -> ControlLaw:
         return NominalLaw()
     if name == "oracle":
         return OracleLaw(model, make_oracle(cfg, true))
-    node, where = cfg[name], f"smc.{name}"
+    node = cfg[name]
     if name == "boundary_layer":
-        return BoundaryLayerLaw(smc, _positive(node, "gain", where), _positive(node, "phi", where))
-    return SuperTwistingLaw(smc, _positive(node, "k1", where), _positive(node, "k2", where))
+        check_node(node, BoundaryLayerConfig, "smc.boundary_layer")
+        return BoundaryLayerLaw(smc, float(node.gain), float(node.phi))
+    check_node(node, SuperTwistingConfig, "smc.super_twisting")
+    return SuperTwistingLaw(smc, float(node.k1), float(node.k2))
 
 
 __all__ = [

@@ -12,6 +12,8 @@ from collections.abc import Sequence
 import torch
 from torch import Tensor
 
+from rlsmc.runtime.keys import Options
+
 
 class Reference:
     def derivatives(self, t: Tensor, order: int) -> Tensor:
@@ -115,20 +117,23 @@ REFERENCES: dict[str, type[Reference]] = {
     "constant": Constant,
     "smooth_step": SmoothStep,
 }
+REFERENCE = Options(REFERENCES)  # the `reference` group: name + the chosen class's fields
 
 
 def make_reference(cfg) -> Reference:
-    """A reference from its config node: `name` picks the class, the other keys are its fields."""
+    """A reference from its config node: `name` picks the class, the other keys are its fields
+    (declared by the class's dataclass fields; REFERENCE in rlsmc/runtime/keys.py's terms)."""
     from omegaconf import OmegaConf
 
-    from rlsmc.runtime.errors import ConfigError, construct
+    from rlsmc.runtime.errors import ConfigError
+    from rlsmc.runtime.validate import check_node
 
+    check_node(cfg, REFERENCE, "reference")
     node = (
         dict(OmegaConf.to_container(cfg, resolve=True)) if not isinstance(cfg, dict) else dict(cfg)
     )
-    name = node.pop("name", None)
-    if name not in REFERENCES:
-        raise ConfigError(
-            f"reference.name={name!r}: unknown reference (known: {', '.join(REFERENCES)})"
-        )
-    return construct(REFERENCES[name], node, "reference")
+    name = node.pop("name")
+    try:
+        return REFERENCES[name](**node)
+    except (TypeError, ValueError) as err:
+        raise ConfigError(f"reference: {err}") from None

@@ -17,7 +17,6 @@ the training env (rlsmc/training/env.py), uniformly in [low, high].
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import torch
 from omegaconf import OmegaConf
@@ -25,6 +24,41 @@ from torch import Tensor
 
 from rlsmc.dynamics.plants.base import NormalFormPlant
 from rlsmc.runtime.errors import ConfigError
+from rlsmc.runtime.keys import ge, gt, key, node
+from rlsmc.runtime.validate import check_node
+
+
+# -- the `uncertainty` node (conf/uncertainty/none.yaml), each key declared once ----------------
+@node
+class DeltaFConfig:
+    amplitude: float
+    omega: float
+    linear: list[float] | None  # one coefficient per state
+    cubic: list[float] | None
+
+
+@node
+class DeltaGConfig:
+    amplitude: float
+    omega: float
+    tanh: list[float] | None
+
+
+@node
+class DisturbanceConfig:
+    constant: float
+    amplitude: float
+    omega: float
+
+
+@node
+class UncertaintyConfig:
+    delta_f: DeltaFConfig
+    delta_g: DeltaGConfig  # |amplitude| + Σ|tanh_i| < 1: checked by make_uncertainty
+    disturbance: DisturbanceConfig
+    noise_std: float = key(ge(0))
+    saturation: float | None = key(gt(0))
+    randomise: dict[str, list[float]]  # plant.truth parameter: [low, high]
 
 
 @dataclasses.dataclass
@@ -104,6 +138,7 @@ def make_uncertainty(cfg, true: NormalFormPlant) -> Uncertainty:
     """The uncertainty models from the `uncertainty` node, checked against the true plant."""
     if cfg is None:
         return NONE
+    check_node(cfg, UncertaintyConfig, "uncertainty")
     node = OmegaConf.to_container(cfg, resolve=True) if not isinstance(cfg, dict) else dict(cfg)
     n = true.order
     f, g, d = node["delta_f"], node["delta_g"], node["disturbance"]
@@ -115,11 +150,7 @@ def make_uncertainty(cfg, true: NormalFormPlant) -> Uncertainty:
             " (G·(1 + δg) must keep its sign)"
         )
     sat = node["saturation"]
-    if sat is not None and not float(sat) > 0:
-        raise ConfigError(f"uncertainty.saturation={sat}: must be > 0 or null")
     std = float(node["noise_std"])
-    if not (std >= 0 and math.isfinite(std)):
-        raise ConfigError(f"uncertainty.noise_std={std}: must be >= 0")
     randomise = _ranges(node["randomise"], true)
     return Uncertainty(
         f_amplitude=float(f["amplitude"]),

@@ -9,11 +9,17 @@ from __future__ import annotations
 
 import numpy as np
 
+# A diverged trajectory (env.divergence_bound large enough to let it grow) overflows in its
+# squares and sums: its metrics are inf/nan by value, and numpy's RuntimeWarnings are noise.
+quiet = np.errstate(over="ignore", invalid="ignore")
 
+
+@quiet
 def rms(x: np.ndarray, axis: int = 0) -> np.ndarray:
     return np.sqrt(np.mean(np.square(x), axis=axis))
 
 
+@quiet
 def integrals(t: np.ndarray, x: np.ndarray, ts: float) -> tuple[np.ndarray, ...]:
     """(IAE, ISE, ITAE) of x over samples 1..N by the rectangle rule: ts·Σ|x|, ts·Σx², ts·Σt|x|."""
     x, tt = x[1:], t[1:].reshape(-1, *([1] * (x.ndim - 1)))
@@ -45,6 +51,7 @@ def sign_flips(du: np.ndarray) -> int:
     return int(np.count_nonzero(nonzero[1:] != nonzero[:-1]))
 
 
+@quiet
 def control_metrics(
     t: np.ndarray,
     e: np.ndarray,
@@ -69,6 +76,7 @@ def control_metrics(
     }
 
 
+@quiet
 def full_metrics(
     t: np.ndarray,
     e: np.ndarray,

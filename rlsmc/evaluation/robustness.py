@@ -10,21 +10,18 @@ import numpy as np
 import torch
 from omegaconf import DictConfig, open_dict
 
+from rlsmc.config.schema import GridConfig
 from rlsmc.evaluation.metrics import rms
 from rlsmc.evaluation.rollout import Policy, rollout_batch
 from rlsmc.runtime.errors import ConfigError
+from rlsmc.runtime.validate import check_node
 from rlsmc.sim.coupled import CoupledPlants
 from rlsmc.sim.physics import make_loop, make_physics
 
 
 def grid_axes(cfg) -> tuple[np.ndarray, np.ndarray]:
     """The x1 and x2 values of the `figures.grid` node."""
-    for key in ("x1", "x2"):
-        lo_hi = list(cfg[key])
-        if len(lo_hi) != 2 or not lo_hi[0] < lo_hi[1]:
-            raise ConfigError(f"figures.grid.{key}={lo_hi}: must be [low, high] with low < high")
-    if not isinstance(cfg.points, int) or cfg.points < 2:
-        raise ConfigError(f"figures.grid.points={cfg.points}: must be an integer >= 2")
+    check_node(cfg, GridConfig, "figures.grid")
     return tuple(np.linspace(*map(float, cfg[key]), cfg.points) for key in ("x1", "x2"))
 
 
@@ -62,9 +59,7 @@ def rms_e1_vs_mismatch(
     model + s·(truth − model) for each s in `scales`; the controller stays as designed."""
     out: dict[str, list[float]] = {name: [] for name in starts}
     x0 = [list(map(float, v)) for v in starts.values()]
-    for s in scales:
-        if not float(s) >= 0:
-            raise ConfigError(f"figures.mismatch_scales: {s} must be >= 0")
+    for s in scales:  # each >= 0: FiguresConfig.mismatch_scales
         scaled = copy.deepcopy(cfg)
         with open_dict(scaled):
             scaled.plant.mismatch = float(s)

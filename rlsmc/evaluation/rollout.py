@@ -16,9 +16,10 @@ import numpy as np
 import torch
 from torch import Tensor
 
+from rlsmc.config.schema import EvalConfig
 from rlsmc.evaluation.metrics import full_metrics
-from rlsmc.runtime.errors import ConfigError
 from rlsmc.runtime.io import atomic_open, write_json
+from rlsmc.runtime.validate import check_node
 from rlsmc.sim.coupled import ORIGINAL, SIMPLIFIED, CoupledPlants
 from rlsmc.sim.observation import observe
 from rlsmc.sim.transition import EpisodeRules, transition
@@ -50,10 +51,7 @@ class Tolerances:
 
 def make_tolerances(cfg) -> Tolerances:
     """From the `eval` node."""
-    for key in ("settle_delta", "reach_band"):
-        value = cfg[key]
-        if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
-            raise ConfigError(f"eval.{key}={value!r}: must be a number > 0")
+    check_node(cfg, EvalConfig, "eval")
     return Tolerances(float(cfg.settle_delta), float(cfg.reach_band))
 
 

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import torch
 from omegaconf import DictConfig
 
-from rlsmc.config.schema import STR, TRAIN, one_of, optional, validate_config
+from rlsmc.config.schema import EVALUATE, TrainConfig, validate_config
 from rlsmc.control import LAWS
 from rlsmc.evaluation.policy_io import load_policy
 from rlsmc.evaluation.rollout import (
@@ -18,18 +20,30 @@ from rlsmc.evaluation.rollout import (
     zero_policy,
 )
 from rlsmc.runtime.errors import ConfigError
+from rlsmc.runtime.keys import key, node, one_of
 from rlsmc.sim.physics import make_loop, make_physics
 
-CONTROLLERS = (*LAWS, "policy")
-# conf/evaluate.yaml: the training config plus what to evaluate.
-SCHEMA = {**TRAIN, "controller": one_of(CONTROLLERS), "policy": {"run_dir": optional(STR)}}
+CONTROLLERS = (*LAWS, "policy")  # the `controller` group's registry
+
+
+@node
+class PolicyConfig:
+    run_dir: str | None  # with controller=policy: a run dir holding policy.pt and policy.json
+
+
+@node
+class EvaluateConfig(TrainConfig):
+    """conf/evaluate.yaml: the training config plus what to evaluate."""
+
+    entry: ClassVar[str] = EVALUATE
+
+    controller: str = key(one_of(CONTROLLERS))
+    policy: PolicyConfig
 
 
 def make_controller(cfg: DictConfig) -> Controller:
     """cfg.controller: a law of rlsmc.control.LAWS, or `policy` (the nominal law + a trained
     run's u1)."""
-    if cfg.controller not in CONTROLLERS:
-        raise ConfigError(f"controller={cfg.controller!r}: must be one of {', '.join(CONTROLLERS)}")
     if cfg.controller != "policy":
         return Controller(cfg.controller, cfg.controller, zero_policy)
     module, _ = load_policy(cfg.policy.run_dir, list(cfg.env.features))
@@ -43,16 +57,16 @@ def make_controller(cfg: DictConfig) -> Controller:
 def evaluate(cfg: DictConfig) -> dict:
     """Evaluate cfg.controller from cfg.eval.x0 (flat metrics, trajectory.csv) and from every
     named start of cfg.eval.starts (metrics.json: starts.<name>); writes into the run dir."""
-    validate_config(cfg, SCHEMA)
+    validate_config(cfg, EvaluateConfig)
     torch.set_num_threads(int(cfg.threads))
     controller = make_controller(cfg)
     physics = make_physics(cfg)
     loop = make_loop(cfg, physics, law=controller.law)
     tol = make_tolerances(cfg.eval)
-    for key in ("x0", "xhat0"):
-        value = cfg.eval[key]
+    for name in ("x0", "xhat0"):
+        value = cfg.eval[name]
         if value is not None and len(value) != loop.order:
-            raise ConfigError(f"eval.{key}={list(value)}: needs {loop.order} values")
+            raise ConfigError(f"eval.{name}={list(value)}: needs {loop.order} values")
     starts = {name: list(x0) for name, x0 in cfg.eval.starts.items()}
     for name, x0 in starts.items():
         if len(x0) != loop.order:

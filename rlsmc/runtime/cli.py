@@ -1,5 +1,11 @@
 """The scripts' shared wrapper.
 
+`launch` checks the command line before Hydra runs it (rlsmc/runtime/preflight.py): a mistake
+Hydra would report (unknown key or group option, YAML syntax, unparsable override) or one the
+entry point's check finds in the composed config (in every job of a sweep) is one line on stderr
+and exit code 2, with nothing written; an override of a key the entry point never reads is one
+warning line. HYDRA_FULL_ERROR=1 leaves the command line to Hydra's own reports.
+
 Single run: bad input becomes one line on stderr and exit code 2, and the run dir is removed
 when it holds only Hydra's own files. Other errors keep Hydra's report (traceback, exit 1).
 
@@ -16,13 +22,14 @@ from __future__ import annotations
 
 import logging
 import math
+import os
 import shutil
 import sys
 import time
 import traceback
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
@@ -35,23 +42,68 @@ FAILURE = "failure.json"
 log = logging.getLogger("rlsmc")
 
 
+class Entry(Protocol):
+    """An entry point's config rules (rlsmc/config/schema.py Entry)."""
+
+    def check(self, cfg: DictConfig) -> None: ...  # raises ConfigError
+
+    def unread(self, overrides: list[tuple[str, str]]) -> list[str]: ...  # warnings
+
+
+def launch(task: Callable[[], Any], config_path: str, config_name: str, entry: Entry) -> None:
+    """Run the @hydra.main function `task` (declared with config_path and config_name) after
+    checking its command line as described above."""
+    from hydra._internal.utils import get_args_parser
+
+    args = get_args_parser().parse_args()
+    skip = args.help or args.hydra_help or args.info or args.shell_completion
+    if not skip and os.environ.get("HYDRA_FULL_ERROR") != "1":
+        try:
+            warnings = _preflight(task, config_path, config_name, args, entry)
+        except ConfigError as err:
+            print(f"rlsmc: error: {err}", file=sys.stderr)
+            sys.exit(2)
+        for warning in warnings:
+            print(f"rlsmc: warning: {warning}", file=sys.stderr)
+    task()
+
+
+def _preflight(task, config_path: str, config_name: str, args, entry: Entry) -> list[str]:
+    from rlsmc.runtime.preflight import composed_jobs
+
+    jobs, every_job = composed_jobs(task, config_path, config_name, args)
+    if args.cfg is not None:
+        return []
+    errors = []
+    for _, cfg in jobs:
+        try:
+            entry.check(cfg)
+        except ConfigError as err:
+            errors.append(str(err))
+    if errors and len(errors) == len(jobs) and every_job:  # else each failed job is recorded
+        raise ConfigError(errors[0] + (" (in every job of the sweep)" if len(jobs) > 1 else ""))
+    given = [o.partition("=") for o in args.overrides if "=" in o]
+    return entry.unread([(k, v) for k, _, v in given if not k.lstrip("+~").startswith("hydra")])
+
+
 def run(
     fn: Callable[[DictConfig], Any],
     cfg: DictConfig,
     objective: Callable[[Any], float] = lambda result: result,
+    check: Callable[[DictConfig], None] | None = None,
 ) -> float | None:
-    """objective(fn(cfg)), with bad input and failed sweep jobs handled as described above."""
+    """objective(fn(cfg)), with bad input and failed sweep jobs handled as described above;
+    `check(cfg)` (the entry point's config rules) runs before anything is written."""
     out = _multirun_output_dir()
     if out is not None:
         (out / FAILURE).unlink(missing_ok=True)  # a stale record from an earlier sweep
     run_dir = _output_dir()
-    if run_dir is not None:
-        write_provenance(
-            run_dir,
-            cfg,
-            OmegaConf.select(cfg, "seed", default=None, throw_on_resolution_failure=False),
-        )
     try:
+        if check is not None:
+            check(cfg)
+        if run_dir is not None:
+            seed = OmegaConf.select(cfg, "seed", default=None, throw_on_resolution_failure=False)
+            write_provenance(run_dir, cfg, seed)
         result = fn(cfg)
     except Exception as err:
         if out is not None:

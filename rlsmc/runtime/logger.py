@@ -6,6 +6,16 @@ from pathlib import Path
 
 from torch.utils.tensorboard import SummaryWriter
 
+from rlsmc.runtime.keys import node
+
+
+@node
+class LoggerConfig:
+    """The `logger` node (conf/logger/tensorboard.yaml)."""
+
+    enabled: bool
+    figures: bool  # closed-loop and generalisation plots as images at each evaluation
+
 
 class Logger:
     def __init__(self, cfg, folder: str | Path, purge_step: int | None = None) -> None:

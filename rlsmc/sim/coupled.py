@@ -186,16 +186,10 @@ def make_coupled(
 ) -> CoupledPlants:
     """The coupled plants under the simulation settings of the `env` node; the law on the
     original plant is `law`, else the oracle if given, else the nominal law."""
-    from rlsmc.runtime.errors import ConfigError
+    from rlsmc.runtime.validate import check_node
+    from rlsmc.sim.config import EnvConfig  # it imports DTYPES from here
 
-    if not float(cfg.ts) > 0:
-        raise ConfigError(f"env.ts={cfg.ts}: must be > 0")
-    if not isinstance(cfg.substeps, int) or cfg.substeps < 1:
-        raise ConfigError(f"env.substeps={cfg.substeps}: must be an integer >= 1")
-    if cfg.integrator not in INTEGRATORS:
-        raise ConfigError(f"env.integrator={cfg.integrator!r}: must be one of {list(INTEGRATORS)}")
-    if cfg.dtype not in DTYPES:
-        raise ConfigError(f"env.dtype={cfg.dtype!r}: must be one of {list(DTYPES)}")
+    check_node(cfg, EnvConfig, "env")
     return CoupledPlants(
         true,
         model,

@@ -20,10 +20,13 @@ from torchrl.data import Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from rlsmc.dynamics.uncertainty import draw_parameters
+from rlsmc.runtime.errors import ConfigError
+from rlsmc.runtime.validate import check_node
+from rlsmc.sim.config import EnvConfig
 from rlsmc.sim.coupled import CoupledPlants
-from rlsmc.sim.observation import FEATURES, observation_layout, observe
+from rlsmc.sim.observation import observation_layout, observe
 from rlsmc.sim.starts import Starts
-from rlsmc.sim.transition import BOUND_ON, EpisodeRules, transition
+from rlsmc.sim.transition import EpisodeRules, transition
 
 
 class CoupledPlantEnv(EnvBase):
@@ -164,20 +167,11 @@ class CoupledPlantEnv(EnvBase):
 
 def make_env(cfg, plants: CoupledPlants, device: str | torch.device = "cpu") -> CoupledPlantEnv:
     """The batched env from the `env` node (reward, horizon, bound, initial states, features)."""
-    from rlsmc.runtime.errors import ConfigError
-
+    check_node(cfg, EnvConfig, "env")
     n = plants.order
-    if not isinstance(cfg.horizon, int) or cfg.horizon < 1:
-        raise ConfigError(f"env.horizon={cfg.horizon}: must be an integer >= 1")
-    if not isinstance(cfg.batch_size, int) or cfg.batch_size < 1:
-        raise ConfigError(f"env.batch_size={cfg.batch_size}: must be an integer >= 1")
     q = [float(v) for v in cfg.q]
-    if len(q) != n or any(v < 0 for v in q):
-        raise ConfigError(f"env.q={q}: needs {n} weights, each >= 0")
-    if float(cfg.q_u) < 0:
-        raise ConfigError(f"env.q_u={cfg.q_u}: must be >= 0")
-    if cfg.bound_on not in BOUND_ON:
-        raise ConfigError(f"env.bound_on={cfg.bound_on!r}: must be 'step' or 'return'")
+    if len(q) != n:
+        raise ConfigError(f"env.q={q}: needs {n} weights, one per state")
     for key in ("x0", "xhat0", "x0_low", "x0_high"):
         value = cfg.get(key)
         if value is not None and len(value) != n:
@@ -189,11 +183,6 @@ def make_env(cfg, plants: CoupledPlants, device: str | torch.device = "cpu") -> 
         if any(lo > hi for lo, hi in zip(cfg.x0_low, cfg.x0_high, strict=True)):
             raise ConfigError(f"env.x0_low={list(cfg.x0_low)}: must be <= env.x0_high")
         box = (list(cfg.x0_low), list(cfg.x0_high))
-    bad = [f for f in cfg.features if f not in FEATURES]
-    if bad or not len(cfg.features):
-        raise ConfigError(f"env.features={list(cfg.features)}: each must be one of {FEATURES}")
-    if not float(cfg.divergence_bound) > 0:
-        raise ConfigError(f"env.divergence_bound={cfg.divergence_bound}: must be > 0")
     return CoupledPlantEnv(
         plants,
         batch_size=cfg.batch_size,

@@ -71,7 +71,6 @@ def train(cfg: DictConfig) -> dict:
     resume = load_checkpoint(cfg.trainer.resume) if cfg.trainer.resume else None
     if resume is not None:
         check_resumable(resume["config"], cfg)
-    _check_trainer(cfg.trainer, cfg.buffer)
     keep_best = cfg.trainer.keep == "best"
     make_tolerances(cfg.eval)  # a bad tolerance fails before training, not at its end
     torch.set_num_threads(int(cfg.threads))
@@ -237,22 +236,6 @@ def train(cfg: DictConfig) -> dict:
 
 
 # -- helpers ------------------------------------------------------------------------------------
-def _check_trainer(cfg, buffer_cfg) -> None:
-    for key in ("episodes", "updates_per_step", "warmup_steps"):
-        if not isinstance(cfg[key], int) or cfg[key] < (1 if key == "episodes" else 0):
-            raise ConfigError(f"trainer.{key}={cfg[key]}: must be a non-negative integer")
-    if cfg.warmup_steps < buffer_cfg.batch_size:
-        raise ConfigError(
-            f"trainer.warmup_steps={cfg.warmup_steps}: must be >= buffer.batch_size"
-            f" ({buffer_cfg.batch_size})"
-        )
-    if cfg.keep not in ("last", "best"):
-        raise ConfigError(f"trainer.keep={cfg.keep!r}: must be 'last' or 'best'")
-    for key in ("eval_every", "checkpoint_every"):
-        if not isinstance(cfg[key], int) or cfg[key] < 0:
-            raise ConfigError(f"trainer.{key}={cfg[key]}: must be an integer >= 0")
-
-
 def _device(name: str) -> torch.device:
     if name.startswith("cuda") and not torch.cuda.is_available():
         raise ConfigError(f"device={name!r}: CUDA is not available on this machine")

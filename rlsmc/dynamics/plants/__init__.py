@@ -12,7 +12,9 @@ from rlsmc.dynamics.plants.duffing import Duffing
 from rlsmc.dynamics.plants.mass_spring_damper import MassSpringDamper
 from rlsmc.dynamics.plants.pendulum import InvertedPendulum
 from rlsmc.dynamics.plants.strict_feedback import StrictFeedback
-from rlsmc.runtime.errors import ConfigError, check_keys, construct
+from rlsmc.runtime.errors import ConfigError
+from rlsmc.runtime.keys import Options, ge, key, node
+from rlsmc.runtime.validate import check_node
 
 PLANTS: dict[str, type[NormalFormPlant]] = {
     "mass_spring_damper": MassSpringDamper,
@@ -23,19 +25,28 @@ PLANTS: dict[str, type[NormalFormPlant]] = {
 }
 
 
+@node
+class PlantConfig:
+    """The `plant` node (conf/plant/*.yaml); truth and model hold the parameters of the class
+    PLANTS[name] (its dataclass fields are their declaration; `positive` and `validate` their
+    rules)."""
+
+    name: str
+    truth: Any
+    model: Any
+    mismatch: float = key(ge(0))  # the truth simulated = model + mismatch·(truth − model)
+
+
+PLANT = Options(PLANTS, template=PlantConfig, chosen=("truth", "model"))
+
+
 def make_plants(cfg: DictConfig | dict[str, Any]) -> tuple[NormalFormPlant, NormalFormPlant]:
     """(true plant as simulated, simplified model) from a `plant` config node."""
+    check_node(cfg, PLANT, "plant")
     node = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg)
-    check_keys(node, {"name", "truth", "model", "mismatch"}, "plant")
-    name = node.get("name")
-    if name not in PLANTS:
-        raise ConfigError(f"plant.name={name!r}: unknown plant (known: {', '.join(PLANTS)})")
-    cls = PLANTS[name]
-    true = construct(cls, node["truth"], "plant.truth")
-    model = construct(cls, node["model"], "plant.model")
+    cls = PLANTS[node["name"]]
+    true, model = (_build(cls, node[k], f"plant.{k}") for k in ("truth", "model"))
     scale = node.get("mismatch", 1.0)
-    if not isinstance(scale, int | float) or scale < 0:
-        raise ConfigError(f"plant.mismatch={scale!r}: must be a number >= 0")
     for plant, where in ((true, "plant.truth"), (model, "plant.model")):
         try:
             plant.validate(where)
@@ -51,12 +62,21 @@ def make_plants(cfg: DictConfig | dict[str, Any]) -> tuple[NormalFormPlant, Norm
     return true, model
 
 
+def _build(cls: type[NormalFormPlant], params: dict, where: str) -> NormalFormPlant:
+    try:
+        return cls(**params)
+    except (TypeError, ValueError) as err:
+        raise ConfigError(f"{where}: {err}") from None
+
+
 __all__ = [
+    "PLANT",
     "PLANTS",
     "Duffing",
     "InvertedPendulum",
     "MassSpringDamper",
     "NormalFormPlant",
+    "PlantConfig",
     "PolynomialChain",
     "StrictFeedback",
     "interpolate",

@@ -13,6 +13,8 @@ from typing import ClassVar
 import torch
 from torch import Tensor
 
+G_MIN = 1e-9  # |g(0)| below this counts as zero: u cannot act on the plant
+
 
 @dataclasses.dataclass
 class NormalFormPlant:
@@ -43,10 +45,20 @@ class NormalFormPlant:
         return {fld.name: getattr(self, fld.name) for fld in dataclasses.fields(self)}
 
     def validate(self, where: str) -> None:
+        """Raise ValueError naming the parameter that breaks a rule: `positive` ones > 0, and
+        |g(0)| > G_MIN (an input that cannot act: no control, and the nominal law divides by g)."""
         for name in self.positive:
             value = torch.as_tensor(getattr(self, name))
             if not bool((value > 0).all()):
                 raise ValueError(f"{where}.{name}={_fmt(value)}: must be > 0")
+        zero = torch.zeros((), dtype=torch.float64)
+        g0 = self.g(zero, torch.zeros(self.order, dtype=torch.float64))
+        if not bool((g0.abs() > G_MIN).all()):
+            params = ", ".join(f"{k}={_fmt(torch.as_tensor(v))}" for k, v in self.params().items())
+            raise ValueError(
+                f"{where}: g(0)={_fmt(g0)} with {params}: |g| must be > {G_MIN:g}"
+                " (the input could not act on the plant; the nominal law divides by g)"
+            )
 
 
 def _fmt(value: Tensor) -> str:

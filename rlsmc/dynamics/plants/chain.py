@@ -34,6 +34,7 @@ class PolynomialChain(NormalFormPlant):
             raise ValueError(
                 f"{where}.d={list(self.d)}: must have the same length as c ({self.order})"
             )
+        super().validate(where)
 
     def f(self, t: Tensor, x: Tensor) -> Tensor:
         c = torch.as_tensor(self.c, dtype=x.dtype)

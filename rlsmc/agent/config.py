@@ -1,0 +1,85 @@
+"""The agent's config nodes (conf/actor, critic, exploration, loss, buffer, optim), each key
+declared once with its type and rule (rlsmc/runtime/keys.py); the builders are in
+rlsmc/agent/components.py. The actor and loss groups are one registry each: name -> node."""
+
+from __future__ import annotations
+
+from rlsmc.runtime.keys import Options, each, ge, ge_key, gt, key, node, one_of, within
+
+SQUASHES = ("tanh", "sigmoid")
+LOSS_FUNCTIONS = ("l2", "l1", "smooth_l1")  # torchrl's distance_loss
+
+
+@node
+class MLPActorConfig:
+    """actor=mlp: a plain MLP trunk whose last layer outputs u1."""
+
+    name: str
+    hidden: list[int] = key(each(ge(1)))
+    linear: int = key(ge(1))
+
+
+@node
+class SMCHeadActorConfig(MLPActorConfig):
+    """actor=smc_head (paper Fig. 1): the trunk, then u1 = -r - mu*sign(sigma)."""
+
+    squash: str = key(one_of(SQUASHES))
+    mu_scale: float = key(gt(0))
+
+
+ACTORS = {"smc_head": SMCHeadActorConfig, "mlp": MLPActorConfig}
+ACTOR = Options(ACTORS)
+
+
+@node
+class CriticConfig:
+    obs_hidden: list[int] = key(each(ge(1)))
+    action_hidden: list[int] = key(each(ge(1)))
+    joint_hidden: list[int] = key(each(ge(1)))
+
+
+@node
+class ExplorationConfig:
+    sigma: float = key(ge(0))
+    theta: float = key(ge(0))
+    dt: float = key(ge(0))
+    eps_init: float
+    eps_end: float
+    annealing_steps: int = key(ge(1))
+
+
+@node
+class DDPGLossConfig:
+    name: str
+    gamma: float = key(within(0, 1))
+    loss_function: str = key(one_of(LOSS_FUNCTIONS))
+    bootstrap_on_truncation: bool
+
+
+@node
+class TD3LossConfig(DDPGLossConfig):
+    num_qvalue_nets: int = key(ge(2))
+    policy_delay: int = key(ge(1))
+    policy_noise: float = key(ge(0))
+    noise_clip: float = key(ge(0))
+
+
+LOSSES = {"ddpg": DDPGLossConfig, "td3": TD3LossConfig}
+LOSS = Options(LOSSES)
+
+
+@node
+class BufferConfig:
+    capacity: int = key(ge_key("buffer.batch_size"))
+    batch_size: int = key(ge(1))
+
+
+@node
+class OptimConfig:
+    actor_lr: float = key(gt(0))
+    critic_lr: float = key(gt(0))
+    tau: float = key(within(0, 1))
+    weight_decay: float = key(ge(0))
+    grad_clip: float | None = key(gt(0))
+    fused: bool
+    bf16_autocast: bool
