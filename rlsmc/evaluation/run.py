@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any, ClassVar
 
 import torch
 from omegaconf import DictConfig
 
-from rlsmc.config.schema import STR, TRAIN, Omittable, Type, one_of, optional, validate_config
+from rlsmc.config.schema import EVALUATE, TrainConfig, validate_config
 from rlsmc.control import LAWS
 from rlsmc.evaluation.policy_io import load_policy
 from rlsmc.evaluation.rollout import (
@@ -23,25 +24,33 @@ from rlsmc.evaluation.suite_eval import SuiteEvaluator
 from rlsmc.evaluation.suites import make_suite
 from rlsmc.runtime.errors import ConfigError
 from rlsmc.runtime.io import write_json
+from rlsmc.runtime.keys import key, node, one_of
 from rlsmc.sim.physics import make_loop, make_physics
 
-CONTROLLERS = (*LAWS, "policy")
-# conf/evaluate.yaml: the training config plus what to evaluate; `suite` (suite=<name>: the
-# node of conf/suite/<name>.yaml, checked by make_suite) is absent with suite=null.
-SUITE = Type("a suite node (conf/suite/<name>.yaml)", lambda v: isinstance(v, dict))
-SCHEMA = {
-    **TRAIN,
-    "controller": one_of(CONTROLLERS),
-    "policy": {"run_dir": optional(STR)},
-    "suite": Omittable(SUITE),
-}
+CONTROLLERS = (*LAWS, "policy")  # the `controller` group's registry
+
+
+@node
+class PolicyConfig:
+    run_dir: str | None  # with controller=policy: a run dir holding policy.pt and policy.json
+
+
+@node
+class EvaluateConfig(TrainConfig):
+    """conf/evaluate.yaml: the training config plus what to evaluate."""
+
+    entry: ClassVar[str] = EVALUATE
+
+    controller: str = key(one_of(CONTROLLERS))
+    policy: PolicyConfig
+    # suite=<name>: the node of conf/suite/<name>.yaml (checked by make_suite); absent with
+    # suite=null
+    suite: Any = key(omittable=True)
 
 
 def make_controller(cfg: DictConfig) -> Controller:
     """cfg.controller: a law of rlsmc.control.LAWS, or `policy` (the nominal law + a trained
     run's u1)."""
-    if cfg.controller not in CONTROLLERS:
-        raise ConfigError(f"controller={cfg.controller!r}: must be one of {', '.join(CONTROLLERS)}")
     if cfg.controller != "policy":
         return Controller(cfg.controller, cfg.controller, zero_policy)
     module, _ = load_policy(cfg.policy.run_dir, list(cfg.env.features))
@@ -57,16 +66,16 @@ def evaluate(cfg: DictConfig) -> dict:
     named start of cfg.eval.starts (metrics.json: starts.<name>); with suite=<name> also on the
     suite's cases (suite_<name>.json; metrics.json: suites.<name>, its aggregates); writes
     into the run dir."""
-    validate_config(cfg, SCHEMA)
+    validate_config(cfg, EvaluateConfig)
     torch.set_num_threads(int(cfg.threads))
     controller = make_controller(cfg)
     physics = make_physics(cfg)
     loop = make_loop(cfg, physics, law=controller.law)
     tol = make_tolerances(cfg.eval)
-    for key in ("x0", "xhat0"):
-        value = cfg.eval[key]
+    for name in ("x0", "xhat0"):
+        value = cfg.eval[name]
         if value is not None and len(value) != loop.order:
-            raise ConfigError(f"eval.{key}={list(value)}: needs {loop.order} values")
+            raise ConfigError(f"eval.{name}={list(value)}: needs {loop.order} values")
     starts = {name: list(x0) for name, x0 in cfg.eval.starts.items()}
     for name, x0 in starts.items():
         if len(x0) != loop.order:

@@ -16,17 +16,19 @@ from __future__ import annotations
 import copy
 import time
 from pathlib import Path
+from typing import Any, ClassVar
 
 import numpy as np
 import torch
 from omegaconf import DictConfig, OmegaConf
 
-from rlsmc.config.schema import INT, NUM, TRAIN, Type, one_of, optional, validate_config
+from rlsmc.config.schema import TRAIN, TrainConfig, validate_config
 from rlsmc.evaluation.policy_io import save_policy
 from rlsmc.evaluation.rollout import make_tolerances, rollout_starts, zero_policy
 from rlsmc.runtime.errors import ConfigError
 from rlsmc.runtime.hparams import hparam_metrics, run_hparams
 from rlsmc.runtime.io import write_json
+from rlsmc.runtime.keys import ge, gt, key, node, one_of
 from rlsmc.runtime.logger import Logger
 from rlsmc.runtime.machine import machine_info
 from rlsmc.runtime.provenance import job_overrides, package_version
@@ -40,17 +42,28 @@ from rlsmc.training.periodic_eval import evaluate_policy
 from rlsmc.training.progress import Counters
 
 ALGOS = ("td3", "sac")
-# conf/train_peer.yaml: the training config plus the peer node.
-SCHEMA = {
-    **TRAIN,
-    "peer": {
-        "algo": one_of(ALGOS),
-        "total_timesteps": optional(INT),
-        "action_bound": NUM,
-        "action_noise_std": optional(NUM),
-        "kwargs": Type("a mapping of SB3 keyword arguments", lambda v: isinstance(v, dict)),
-    },
-}
+
+
+@node
+class PeerConfig:
+    """conf/train_peer.yaml's `peer` node (docs/baselines.md)."""
+
+    algo: str = key(one_of(ALGOS))
+    total_timesteps: int | None = key(ge(1))
+    action_bound: float = key(gt(0))
+    action_noise_std: float | None = key(ge(0))
+    kwargs: dict[str, Any]  # SB3 constructor keyword arguments
+
+
+@node
+class TrainPeerConfig(TrainConfig):
+    """conf/train_peer.yaml: the training config plus the peer node."""
+
+    entry: ClassVar[str] = TRAIN
+
+    peer: PeerConfig
+
+
 # SB3 hyper-parameters recorded in metrics.json (the defaults actually used).
 RECORDED = ("learning_rate", "buffer_size", "learning_starts", "batch_size", "tau", "gamma")
 RECORDED += ("train_freq", "gradient_steps", "policy_delay", "target_policy_noise")
@@ -65,7 +78,7 @@ def sample_budget(cfg: DictConfig) -> int:
 
 
 def _check(cfg: DictConfig) -> None:
-    validate_config(cfg, SCHEMA)
+    validate_config(cfg, TrainPeerConfig)
     if cfg.trainer.episodes < 1:
         raise ConfigError(f"trainer.episodes={cfg.trainer.episodes}: must be an integer >= 1")
     if cfg.trainer.eval_every < 0:
