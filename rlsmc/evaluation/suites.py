@@ -31,7 +31,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from rlsmc.dynamics.plants import NormalFormPlant, make_plants
 from rlsmc.dynamics.reference import REFERENCES, Reference, make_reference
-from rlsmc.runtime.errors import ConfigError, check_keys
+from rlsmc.runtime.errors import ConfigError
 
 CONF = Path(__file__).resolve().parents[2] / "conf"
 CASE_KEYS = ("name", "x0", "xhat0", "reference", "plant")
@@ -255,7 +255,7 @@ def _prefixed(build, node: dict, prefix: str, where: str):
 
 
 def _keys(node: dict, allowed, where: str) -> None:
-    check_keys({str(k): v for k, v in node.items()}, allowed, where)
+    _check_keys({str(k): v for k, v in node.items()}, allowed, where)
 
 
 def _is_num(v: Any) -> bool:
@@ -270,3 +270,11 @@ def _plain(node) -> Any:
     if isinstance(node, DictConfig) or OmegaConf.is_config(node):
         return OmegaConf.to_container(node, resolve=True)
     return dict(node) if isinstance(node, Mapping) else node
+
+
+def _check_keys(node: dict, allowed, where: str) -> None:
+    unknown = sorted(set(node) - set(allowed))
+    if unknown:
+        raise ConfigError(
+            f"{where}.{unknown[0]}: unknown key (allowed: {', '.join(sorted(allowed))})"
+        )
