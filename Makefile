@@ -1,4 +1,4 @@
-# Quick start: `make train` (paper experiment) and `make test` (test suite). Both set up .venv first.
+# Quick start: `make train` (paper_improved) and `make test` (test suite). Both set up .venv first.
 PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 setup: $(STAMP)
 
 train: $(STAMP)
-	$(BIN)/python scripts/train.py +exp=paper $(ARGS)
+	$(BIN)/python scripts/train.py +exp=paper_improved $(ARGS)
 
 test: $(STAMP)
 	$(BIN)/pytest -q $(ARGS)
