@@ -18,6 +18,7 @@ from rlsmc.dynamics.reference import REFERENCES
 from rlsmc.evaluation.run import EvaluateConfig, evaluate
 from rlsmc.runtime.cli import run
 from rlsmc.runtime.errors import ConfigError
+from rlsmc.runtime.keys import ge, key, node
 from rlsmc.runtime.validate import entries
 from rlsmc.training.trainer import train
 
@@ -174,6 +175,21 @@ def test_every_shipped_config_validates(name, overrides):
     validate_config(
         compose_config(name, overrides), EvaluateConfig if name == "evaluate" else TrainConfig
     )
+
+
+def test_a_key_declared_with_a_default_needs_no_yaml():
+    """Adding a key is one edit: a field with a default; it reaches the composed config."""
+
+    @node
+    class WithJitter(TrainConfig):
+        jitter: float = key(ge(0), default=0.25)
+
+    cfg = compose_config("train", ["+exp=smoke"])
+    validate_config(cfg, WithJitter)
+    assert cfg.jitter == 0.25
+    cfg = compose_config("train", ["+exp=smoke", "+jitter=-1"])
+    with pytest.raises(ConfigError, match=r"^jitter=-1: must be >= 0$"):
+        validate_config(cfg, WithJitter)
 
 
 def test_every_plant_and_reference_class_has_a_schema():

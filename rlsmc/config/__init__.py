@@ -1,1 +1,1 @@
-"""The configuration schema every key is checked against at start-up (names, types)."""
+"""The training config's root declaration (schema.TrainConfig) and its start-up check."""

@@ -121,8 +121,8 @@ REFERENCE = Options(REFERENCES)  # the `reference` group: name + the chosen clas
 
 
 def make_reference(cfg) -> Reference:
-    """A reference from its config node: `name` picks the class, the other keys are its fields
-    (declared by the class's dataclass fields; REFERENCE in rlsmc/runtime/keys.py's terms)."""
+    """A reference from its config node: `name` picks the class (the REFERENCE registry), the
+    other keys are its dataclass fields, which declare them."""
     from omegaconf import OmegaConf
 
     from rlsmc.runtime.errors import ConfigError

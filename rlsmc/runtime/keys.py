@@ -60,14 +60,12 @@ class Options:
 def key(
     *rules: Rule,
     default: Any = MISSING,
-    omittable: bool = False,
     only: str | Iterable[str] | None = None,
     options: Options | None = None,
 ) -> Any:
     """A declared config key (a dataclass field).
 
     default: the value when no YAML sets the key (written into the composed config).
-    omittable: the key may be left out and nothing is filled in (its reader does without).
     only: the entry points ("train", "evaluate") that read the key; a command-line override of
     it for another entry point is warned about (rlsmc: warning: …) and the run goes on.
     options: the node's keys depend on its `name` (see Options)."""
@@ -82,8 +80,6 @@ def key(
     if default is not MISSING and isinstance(default, list | dict):
         value = default
         return dataclasses.field(default_factory=lambda: value.copy(), metadata=metadata)
-    if omittable and default is MISSING:
-        default = None
     return dataclasses.field(default=default, metadata=metadata)
 
 
