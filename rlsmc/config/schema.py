@@ -76,8 +76,8 @@ class TrainerConfig:
     resume: str | None
     progress: bool
     # held-out suites (conf/suite/, rlsmc/training/selection.py): selection and reports
-    selection_suite: str | None = key(omittable=True)
-    report_suites: list[str] = key(omittable=True)
+    selection_suite: str | None = key(default=None)
+    report_suites: list[str] = key(default=[])
 
 
 @node

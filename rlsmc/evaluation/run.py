@@ -45,7 +45,7 @@ class EvaluateConfig(TrainConfig):
     policy: PolicyConfig
     # suite=<name>: the node of conf/suite/<name>.yaml (checked by make_suite); absent with
     # suite=null
-    suite: Any = key(omittable=True)
+    suite: Any = key(default=None)
 
 
 def make_controller(cfg: DictConfig) -> Controller:

@@ -36,4 +36,4 @@ class EnvConfig:
     divergence_bound: float = key(gt(0))
     compile: bool
     # references drawn per episode and copy (rlsmc/dynamics/reference_draws.py checks the node)
-    reference_draws: Any = key(only=TRAIN, omittable=True)
+    reference_draws: Any = key(only=TRAIN, default=None)
