@@ -271,7 +271,7 @@ def test_evaluate_script_writes_the_suite_report(tmp_path):
 
 
 def test_report_tables_do_not_take_final_suites_for_a_start():
-    from rlsmc.reporting.report import run_values
+    from rlsmc.reporting.runs import run_values
 
     final = {"train_start": {"rms_e": [0.5, 0.1]}, "suites": {"test": {"overall": {}}}}
     values = run_values({"final": final, "episodes_to_threshold": None})

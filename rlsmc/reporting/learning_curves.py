@@ -25,7 +25,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from rlsmc.reporting.aggregate import BOOTSTRAP_REPS, CONFIDENCE, CURVE_STATS, curve_ci
-from rlsmc.reporting.report import configuration, job_dirs
+from rlsmc.reporting.runs import configuration, job_dirs
 from rlsmc.runtime.io import atomic_open
 
 TAGS = ("eval/validation/median_rms_e1", "eval/train_start/rms_e1")  # preferred, fallback

@@ -13,7 +13,7 @@ import statistics
 import sys
 from pathlib import Path
 
-from rlsmc.reporting.report import parse_into, write_between_markers
+from rlsmc.reporting.markers import parse_into, write_between_markers
 from rlsmc.runtime.io import atomic_open
 
 STARTS = ("train_start", "generalisation")
