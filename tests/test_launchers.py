@@ -171,7 +171,8 @@ def test_a_failed_job_under_joblib_fails_alone_and_is_reported(tmp_path):
     failure = json.loads((bad / "failure.json").read_text())
     assert failure["message"] == "env.horizon=-1: must be an integer >= 1"
     assert failure["job_num"] == 0 and failure["seed"] == 0
-    assert (bad / "versions.json").is_file() and not (bad / "metrics.json").exists()
+    # the config check runs before anything is written: only failure.json (what the sweep reports)
+    assert not (bad / "versions.json").exists() and not (bad / "metrics.json").exists()
     assert json.loads((good / "metrics.json").read_text())["env_steps"] == 2 * 10
     assert proc.stderr.strip().splitlines()[-1] == (
         f"rlsmc: error: sweep job {bad} failed: env.horizon=-1: must be an integer >= 1"
