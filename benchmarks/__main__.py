@@ -11,12 +11,11 @@ import argparse
 import sys
 from pathlib import Path
 
-from rlsmc.reporting.markers import parse_into, write_between_markers
-
 from benchmarks import ROOT
 from benchmarks.record import DEFAULT_OUT
 from benchmarks.suite import RESULTS, run
 from benchmarks.table import link, table
+from rlsmc.reporting.markers import parse_into, write_between_markers
 from rlsmc.runtime.provenance import package_version
 
 
