@@ -1,0 +1,36 @@
+# @package _global_
+# The recommended recipe (issue 14, docs/results/exploration.md): a correction for the plant,
+# not for one trajectory. paper_improved's observation and critic step with 64-wide networks
+# (plant_base), trained over distributions and selected on validation:
+# 1. starts drawn from the operating region [-2, 2]^2 (x_hat0 = x0);
+# 2. the true plant's m, k within ±10 %, c_quad, b within ±20 % of the paper's truth, redrawn
+#    per episode and env copy (the test suite's plants lie outside: m ±15 %, c_quad, b ±30 %);
+# 3. references drawn per episode and copy: sines y = A sin(ω t) + offset over the ranges below,
+#    and a quarter of them smooth steps (the test suite's references are single points inside);
+# 4. 8 env copies with one update per transition (update-to-data ratio 1);
+# 5. the kept policy is the best periodic evaluation on the validation suite (median, then p90);
+#    the test suite is evaluated once on it (metrics.json: final.suites.test), never selects.
+defaults:
+  - plant_base
+  - override /uncertainty: randomise
+  - _self_
+env:
+  x0_low: [-2.0, -2.0]
+  x0_high: [2.0, 2.0]
+  batch_size: 8
+  reference_draws:
+    sine: {amplitude: [0.5, 1.8], omega: [0.5, 2.2], offset: [-1.5, 0.5]}
+    smooth_step: {weight: 0.25, end: [-1.0, 1.0]}
+uncertainty:
+  randomise: {m: [0.72, 0.88], c_quad: [1.76, 2.64], k: [4.95, 6.05], b: [1.2, 1.8]}
+trainer:
+  episodes: 800
+  updates_per_step: 8
+  eval_every: 40
+  keep: best
+  selection_suite: validation
+  report_suites: [test]
+  progress: true
+figures:
+  write: true
+tags: [robust]
