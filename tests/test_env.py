@@ -39,7 +39,7 @@ def all_finite(td: TensorDict) -> bool:
     "overrides",
     [
         "",
-        "env.batch_size=4 env.features=[e,x,x_hat,ref,t] env.x0_low=[-1,-1] env.x0_high=[1,1]",
+        "env.batch_size=4 env.features=[e,x,x_hat,ref,t,u_hat] env.x0_low=[-1,-1] env.x0_high=[1,1]",
         "plant=chain3 smc.surface=[1,2,1] env.q=[1,1,1] env.x0=[0,0,0] env.batch_size=3",
     ],
     ids=["paper", "batched_all_features", "chain3"],
@@ -172,3 +172,21 @@ def test_a_destabilised_plant_diverges_finitely():
     assert not r["next", "diverged"][:, :-1].any()
     assert all_finite(r)
     assert (r["next", "state"].abs() <= env.rules.divergence_bound).all()
+
+
+def test_u_hat_feature_is_the_nominal_law_at_the_sample_by_hand():
+    """u_hat: û(t, x) of the paper's design (model x2' = −2 x2 − 5 x1 + u, a = [1, 1], μ̂ = 1,
+    y = sin t − 1) computed here from eq. 6-7 by hand, at the next sample's t and x."""
+    box = ("env.x0_low=[-2,-2]", "env.x0_high=[2,2]")
+    env = build("env.batch_size=4", "env.features=[e,u_hat]", *box)
+    td = env.reset()
+    nxt = env.step(td.set("action", torch.tensor([[0.3], [-0.2], [1.0], [0.0]])))["next"]
+    t, x = nxt["time"][:, 0], nxt["state"][:, 0, :]
+    y, dy, ddy = torch.sin(t) - 1, torch.cos(t), -torch.sin(t)
+    e1, e2 = x[:, 0] - y, x[:, 1] - dy
+    f = -2 * x[:, 1] - 5 * x[:, 0]
+    u_hat = -(e2 + (f - ddy) + torch.sign(e1 + e2))  # a1 = a2 = 1, g = 1
+    obs = nxt["observation"]
+    assert obs.shape == (4, 3)
+    torch.testing.assert_close(obs[:, :2], (x - nxt["state"][:, 1, :]).float())
+    torch.testing.assert_close(obs[:, 2], u_hat.float(), rtol=1e-6, atol=1e-6)

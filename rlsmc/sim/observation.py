@@ -1,5 +1,10 @@
 """What a policy observes of the coupled plants: the error e = x − x̂ (paper eq. 19), optionally
-with x, x̂, the reference (y and its derivatives) and t, in the order given by `features`."""
+with x, x̂, the reference (y and its derivatives), t and u_hat, in the order given by `features`.
+
+u_hat is the nominal law û(t, x) at the measured x (paper eq. 6-7): no information beyond x, t
+and the reference, but the correction the plant needs is nearly affine in it (for the paper's
+plant u1* = (m/m̂ − 1)·û + terms in x: docs/training.md), which an MLP would otherwise have to
+rebuild, switching term sign(σ̂) included. A deployed controller computes û anyway."""
 
 from __future__ import annotations
 
@@ -11,15 +16,15 @@ from torch import Tensor
 from rlsmc.dynamics.reference import Reference
 from rlsmc.sim.coupled import ORIGINAL, SIMPLIFIED, CoupledPlants
 
-FEATURES = ("e", "x", "x_hat", "ref", "t")
+FEATURES = ("e", "x", "x_hat", "ref", "t", "u_hat")
 
 
 def observation_layout(features: Sequence[str], order: int) -> list[str]:
     """Names of the observation's columns, in order."""
     names: list[str] = []
     for feat in features:
-        if feat == "t":
-            names.append("t")
+        if feat in ("t", "u_hat"):
+            names.append(feat)
         elif feat == "ref":
             names += ["ref"] + [f"ref_d{k}" for k in range(1, order + 1)]
         else:
@@ -52,4 +57,6 @@ def observe(
             parts.append(plants.reference_of(reference).derivatives(t, plants.order))
         elif feat == "t":
             parts.append(t.unsqueeze(-1))
+        elif feat == "u_hat":
+            parts.append(plants.smc.control(t, x, reference).unsqueeze(-1))
     return torch.cat(parts, dim=-1).to(torch.float32)
