@@ -1,0 +1,30 @@
+# The README's test-suite comparison table: `make comparison-suite`
+# (scripts/suite_comparison.py, rlsmc/reporting/suite_comparison.py; docs/evaluation.md).
+# Not a Hydra config group: the one list of what the table shows, one row per entry, in order.
+#
+# - `runs`: a glob (or a list of globs) of run dirs, relative to the repository root: the seeds
+#   of one configuration. Each run's suite_<suite>.json is read; where it is missing the run's
+#   policy is evaluated (scripts/evaluate.py <the run's overrides> suite=<suite>
+#   controller=policy policy.run_dir=<run>) and suite_<suite>.{json,md} and its figures are
+#   copied into the run dir. An entry whose glob matches no run dir is skipped with a note.
+# - `controller`: a model-based law, one deterministic run in `dir`, evaluated there
+#   (scripts/evaluate.py <overrides> suite=<suite> controller=<controller> hydra.run.dir=<dir>)
+#   if it has no suite_<suite>.json.
+# The test suite is for reporting only: nothing here selects a policy.
+suite: test
+rows:
+  - {name: "recommended (`+exp=robust`)", runs: docs/results/robust/seed_*}
+  - {name: "paper (`+exp=paper`)", runs: docs/results/paper/seed_*}
+  - {name: "`+exp=paper_improved`", runs: docs/results/paper_improved/seed_*}
+  - {name: "DDPG-MLP (`+exp=paper actor=mlp`)", runs: docs/results/ddpg_mlp/seed_*}
+  - {name: "TD3 + SMC head (`+exp=paper loss=td3`)", runs: docs/results/td3_smc/seed_*}
+  - {name: "SB3 TD3 (`peer=td3`)", runs: docs/results/peers/td3/seed_*}
+  - {name: "SB3 SAC (`peer=sac`)", runs: docs/results/peers/sac/seed_*}
+  - {name: nominal SMC, controller: nominal, dir: docs/results/suite_baselines/nominal,
+     overrides: [+exp=paper]}
+  - {name: oracle SMC (true plant), controller: oracle, dir: docs/results/suite_baselines/oracle,
+     overrides: [+exp=paper]}
+  - {name: boundary-layer SMC, controller: boundary_layer,
+     dir: docs/results/suite_baselines/boundary_layer, overrides: [+exp=paper]}
+  - {name: super-twisting SMC, controller: super_twisting,
+     dir: docs/results/suite_baselines/super_twisting, overrides: [+exp=paper]}
