@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup train test test-slow lint format bench bench-all results comparison comparison-table plants
+.PHONY: setup train test test-slow lint format bench bench-all results comparison comparison-table comparison-suite plants
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -88,6 +88,16 @@ comparison-table: $(STAMP)
 	mkdir -p docs/results/comparison
 	$(BIN)/python scripts/report.py $(COMPARISON_RUNS) --out docs/results/comparison \
 		--columns $(COMPARISON_COLUMNS) --into README.md:comparison > /dev/null
+
+# The README's test-suite table (docs/evaluation.md): one row per entry of COMPARISON_SUITE_LIST
+# (the committed runs' dirs, the model-based laws'; an entry without run dirs is skipped with a
+# note), each run's suite_test.json (evaluated first where missing: scripts/evaluate.py
+# suite=test controller=policy|<law>), IQM [95 % CI] and median over seeds; full report in
+# docs/results/suite_comparison/. `make comparison-suite ARGS=--no-evaluate`: read only.
+COMPARISON_SUITE_LIST ?= conf/comparison/test_suite.yaml
+comparison-suite: $(STAMP)
+	$(BIN)/python scripts/suite_comparison.py --config $(COMPARISON_SUITE_LIST) \
+		--out docs/results/suite_comparison --into README.md:suite-comparison $(ARGS) > /dev/null
 
 # The plant library (docs/plants.md): every plant experiment over PLANT_SEEDS and its
 # nominal-only evaluation into docs/results/plants/<plant>/, then the table (README.md there).
