@@ -1,0 +1,3 @@
+- +exp=paper
+- suite=test
+- controller=nominal

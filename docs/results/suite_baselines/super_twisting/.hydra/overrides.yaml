@@ -1,0 +1,3 @@
+- +exp=paper
+- suite=test
+- controller=super_twisting
