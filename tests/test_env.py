@@ -39,7 +39,8 @@ def all_finite(td: TensorDict) -> bool:
     "overrides",
     [
         "",
-        "env.batch_size=4 env.features=[e,x,x_hat,ref,t,u_hat] env.x0_low=[-1,-1] env.x0_high=[1,1]",
+        "env.batch_size=4 env.features=[e,x,x_hat,ref,t,u_hat]"
+        " env.x0_low=[-1,-1] env.x0_high=[1,1]",
         "plant=chain3 smc.surface=[1,2,1] env.q=[1,1,1] env.x0=[0,0,0] env.batch_size=3",
     ],
     ids=["paper", "batched_all_features", "chain3"],

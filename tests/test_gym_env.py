@@ -70,8 +70,16 @@ def test_passes_gymnasiums_env_checker():
     check_env(gym_env, skip_render_check=True)
 
 
-def test_same_episode_as_the_torchrl_env_with_box_xhat0_randomisation_and_return_bound():
-    gym_env, env = _both(*EVERYTHING)
+REFERENCES = [
+    "+env.reference_draws={sine: {amplitude: [0.5, 1.8], omega: [0.5, 2.2]},"
+    " smooth_step: {weight: 0.5, end: [-1, 1]}}",
+    "env.features=[e,x,x_hat,ref,u_hat]",
+]
+
+
+@pytest.mark.parametrize("extra", [[], REFERENCES], ids=["run_reference", "reference_draws"])
+def test_same_episode_as_the_torchrl_env_with_box_xhat0_randomisation_and_return_bound(extra):
+    gym_env, env = _both(*EVERYTHING, *extra)
     ours, theirs = _episodes(gym_env, env, [0.3 * np.sin(k) for k in range(80)])
     np.testing.assert_array_equal(ours[0], theirs[0])  # the drawn start and truth
     assert len(ours) == len(theirs) > 3

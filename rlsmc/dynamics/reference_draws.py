@@ -21,6 +21,7 @@ import dataclasses
 import math
 
 import torch
+from omegaconf import OmegaConf
 from torch import Tensor
 
 from rlsmc.dynamics.reference import REFERENCES, Mixture, Reference
@@ -65,6 +66,15 @@ class ReferenceFamily:
         if len(parts) == 1:
             return parts[0]
         return Mixture(parts, draws[:, 0].to(torch.int64))
+
+
+def reference_family_of(draws, run_reference: Reference) -> ReferenceFamily | None:
+    """The family of the env.reference_draws setting (a dict or an OmegaConf node), or None."""
+    if draws is None:
+        return None
+    if OmegaConf.is_config(draws):
+        draws = OmegaConf.to_container(draws, resolve=True)
+    return make_reference_family(draws, run_reference)
 
 
 def make_reference_family(node, run_reference: Reference) -> ReferenceFamily:

@@ -16,13 +16,12 @@ from collections.abc import Sequence
 from typing import Literal
 
 import torch
-from omegaconf import OmegaConf
 from tensordict import TensorDict, TensorDictBase
 from torch import Tensor
 from torchrl.data import Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from rlsmc.dynamics.reference_draws import ReferenceFamily, make_reference_family
+from rlsmc.dynamics.reference_draws import ReferenceFamily, reference_family_of
 from rlsmc.dynamics.uncertainty import draw_parameters
 from rlsmc.runtime.errors import ConfigError
 from rlsmc.runtime.validate import check_node
@@ -208,11 +207,7 @@ def make_env(cfg, plants: CoupledPlants, device: str | torch.device = "cpu") -> 
         if any(lo > hi for lo, hi in zip(cfg.x0_low, cfg.x0_high, strict=True)):
             raise ConfigError(f"env.x0_low={list(cfg.x0_low)}: must be <= env.x0_high")
         box = (list(cfg.x0_low), list(cfg.x0_high))
-    draws = cfg.get("reference_draws")
-    references = None
-    if draws is not None:
-        node = OmegaConf.to_container(draws, resolve=True) if OmegaConf.is_config(draws) else draws
-        references = make_reference_family(node, plants.smc.reference)
+    references = reference_family_of(cfg.get("reference_draws"), plants.smc.reference)
     return CoupledPlantEnv(
         plants,
         batch_size=cfg.batch_size,

@@ -1,6 +1,7 @@
 """The coupled plants as a gymnasium env (one copy), for other RL libraries (Stable-Baselines3):
 the same pieces as the TorchRL env — initial states (x0, x̂0, box), per-episode truth
-randomisation, uncertainty models, observation and THE transition (reward, bound, horizon,
+randomisation, per-episode references (env.reference_draws), uncertainty models, observation
+and THE transition (reward, bound, horizon,
 divergence) — so a peer trains on exactly what our agent trains on. Needs `gymnasium`."""
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
+from rlsmc.dynamics.reference_draws import reference_family_of
 from rlsmc.dynamics.uncertainty import draw_parameters
 from rlsmc.sim.coupled import CoupledPlants
 from rlsmc.sim.observation import observe
@@ -41,6 +43,8 @@ class PlantGym(gym.Env):
             box = (list(env_cfg.x0_low), list(env_cfg.x0_high))
         self.starts = Starts(env_cfg.x0, env_cfg.get("xhat0"), box, dtype)
         self.ranges = dict(loop.uncertainty.randomise)
+        self.references = reference_family_of(env_cfg.get("reference_draws"), loop.smc.reference)
+        self.reference = None
         self.rng = torch.Generator().manual_seed(0)
         obs_dim = observe(loop, self.features, torch.zeros(1), torch.zeros(1, 2, n)).shape[-1]
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (obs_dim,), np.float32)
@@ -48,7 +52,8 @@ class PlantGym(gym.Env):
         self.action_space = gym.spaces.Box(-action_bound, action_bound, (1,), np.float32)
 
     def _obs(self) -> np.ndarray:
-        return observe(self.loop, self.features, self.t, self.X, self.rng)[0].numpy()
+        obs = observe(self.loop, self.features, self.t, self.X, self.rng, self.reference)
+        return obs[0].numpy()
 
     def reset(self, seed=None, options=None):
         super().reset(seed=seed)
@@ -59,6 +64,10 @@ class PlantGym(gym.Env):
         if self.ranges:
             draws = draw_parameters(self.ranges, 1, self.rng, self.loop.dtype)
             self.stacked = self.loop.randomised(draws)
+        if self.references is not None:
+            self.reference = self.references.reference(
+                self.references.draw(1, self.rng, self.loop.dtype)
+            )
         self.t = torch.zeros(1, dtype=self.loop.dtype)
         self.ret = torch.zeros(1, dtype=self.loop.dtype)
         self.steps = torch.zeros(1, dtype=torch.int64)
@@ -67,7 +76,15 @@ class PlantGym(gym.Env):
     def step(self, action):
         u1 = torch.as_tensor(np.asarray(action, dtype=np.float64)).reshape(1).to(self.loop.dtype)
         s = transition(
-            self.loop, self.rules, self.t, self.X, u1, self.ret, self.steps, stacked=self.stacked
+            self.loop,
+            self.rules,
+            self.t,
+            self.X,
+            u1,
+            self.ret,
+            self.steps,
+            stacked=self.stacked,
+            reference=self.reference,
         )
         self.t, self.X, self.ret, self.steps = s.t, s.X, s.ret, s.steps
         info = {"diverged": bool(s.diverged[0]), "episode_return": float(s.ret[0])}
