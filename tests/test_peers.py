@@ -60,7 +60,7 @@ def test_exported_actor_is_sb3s_deterministic_action(algo):
 
 def test_sample_budget_is_ours():
     cfg = compose_config("train_peer", ["+exp=paper_improved", "env.batch_size=4"])
-    assert sample_budget(cfg) == 150 * 70 * 4
+    assert sample_budget(cfg) == 150 * 70  # the trainer's episodes count all copies
     cfg = compose_config("train_peer", ["+exp=paper", "peer.total_timesteps=123"])
     assert sample_budget(cfg) == 123
 
@@ -117,9 +117,9 @@ def test_same_seed_same_run(peer_run, tmp_path):
 
 
 def test_env_copies_share_the_budget(tmp_path):
-    """env.batch_size = 2: two PlantGym copies, 2 episodes × 10 samples × 2 copies = 40 env
-    samples, i.e. 4 episodes of 10."""
-    overrides = ["+exp=smoke", "trainer.episodes=2", "env.batch_size=2", "trainer.eval_every=0"]
+    """env.batch_size = 2: two PlantGym copies share our budget of 4 episodes × 10 samples = 40
+    env samples (what our trainer collects with the same settings), i.e. 4 episodes of 10."""
+    overrides = ["+exp=smoke", "trainer.episodes=4", "env.batch_size=2", "trainer.eval_every=0"]
     metrics = train_peer(compose_config("train_peer", overrides, tmp_path / "run"))
     assert metrics["env_steps"] == 40 and metrics["peer"]["total_timesteps"] == 40
     assert metrics["episodes"] == 4 and len(metrics["episode_returns"]) == 4
@@ -140,3 +140,37 @@ def test_bad_peer_settings_are_config_errors(tmp_path, override, key):
     with pytest.raises(ConfigError, match=rf"^{key}"):
         train_peer(cfg)
     assert not (tmp_path / "run" / "metrics.json").exists()
+
+
+def test_peer_selects_on_validation_and_reports_test_once(tmp_path, monkeypatch):
+    """Same footing as our trainer: keep=best by the validation suite's (median, p90), the test
+    suite evaluated once, on the kept policy, after every validation evaluation."""
+    from rlsmc.evaluation.aggregates import selection_key
+    from rlsmc.evaluation.suite_eval import SuiteEvaluator
+
+    calls: list[tuple[str, dict]] = []
+    evaluate = SuiteEvaluator.__call__
+
+    def recording(self, policy, controller):
+        report = evaluate(self, policy, controller)
+        calls.append((self.name, report["aggregates"]["overall"]))
+        return report
+
+    monkeypatch.setattr(SuiteEvaluator, "__call__", recording)
+    overrides = [
+        *TINY,
+        "trainer.eval_every=4",
+        "trainer.keep=best",
+        "trainer.selection_suite=validation",
+        "trainer.report_suites=[test]",
+    ]
+    metrics = train_peer(compose_config("train_peer", overrides, tmp_path / "run"))
+    names = [n for n, _ in calls]
+    assert names[-1] == "test" and names.count("test") == 1
+    assert set(names[:-1]) == {"validation"}
+    # evaluations after episodes 4 and 8 (not at the budget's end), the last policy, the kept one
+    assert len(names) == 2 + 1 + 1 + 1
+    keys = [selection_key(agg) for _, agg in calls[:3]]
+    assert metrics["policy_episode"] == [4, 8, 12][keys.index(min(keys))]
+    assert metrics["final"]["suites"]["test"]["overall"] == calls[-1][1]
+    assert (tmp_path / "run" / "suite_test.json").is_file()

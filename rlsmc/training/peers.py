@@ -4,10 +4,11 @@ the plant on the same footing as our agent (docs/baselines.md), written as a sta
 Same footing: the gymnasium env (rlsmc/training/gym_env.py) runs THE transition of our TorchRL
 env — the same observation (env.features), reward, bound, horizon, initial-state distribution and
 per-episode truth randomisation — and the sample budget is ours: peer.total_timesteps = null
-means trainer.episodes × env.horizon × env.batch_size env samples (env.batch_size copies are a
-DummyVecEnv). SB3 needs a bounded action: u1 ∈ [−peer.action_bound, peer.action_bound]. The
+means trainer.episodes × env.horizon env samples, what our trainer collects (its episodes are
+counted over all env.batch_size copies; here the copies are a DummyVecEnv). SB3 needs a bounded action: u1 ∈ [−peer.action_bound, peer.action_bound]. The
 periodic and final deterministic evaluations, episodes_to_threshold, trainer.keep and the
-exported policy are the trainer's (rlsmc/training/trainer.py), so report.py, figures and
+exported policy are the trainer's (rlsmc/training/trainer.py), model selection on
+trainer.selection_suite and the report suites included, so report.py, figures and
 scripts/evaluate.py controller=policy read a peer's run dir like any of ours.
 """
 
@@ -40,6 +41,7 @@ from rlsmc.training.peer_actor import peer_actor
 from rlsmc.training.periodic_eval import eval_starts as named_starts
 from rlsmc.training.periodic_eval import evaluate_policy
 from rlsmc.training.progress import Counters
+from rlsmc.training.selection import Selection
 
 ALGOS = ("td3", "sac")
 
@@ -71,10 +73,11 @@ RECORDED += ("target_noise_clip", "ent_coef", "target_entropy", "target_update_i
 
 
 def sample_budget(cfg: DictConfig) -> int:
-    """peer.total_timesteps, or ours: trainer.episodes × env.horizon × env.batch_size."""
+    """peer.total_timesteps, or ours: trainer.episodes × env.horizon (the trainer counts the
+    episodes of all env copies together)."""
     if cfg.peer.total_timesteps is not None:
         return int(cfg.peer.total_timesteps)
-    return int(cfg.trainer.episodes) * int(cfg.env.horizon) * int(cfg.env.batch_size)
+    return int(cfg.trainer.episodes) * int(cfg.env.horizon)
 
 
 def _check(cfg: DictConfig) -> None:
@@ -148,6 +151,7 @@ def train_peer(cfg: DictConfig) -> dict:
     counters = Counters()
     best: dict[str, dict] = {}
     keep_best = cfg.trainer.keep == "best"
+    selection = Selection(cfg, loop)
 
     def policy(obs: torch.Tensor) -> torch.Tensor:
         return module(obs.to(device)).reshape(-1).cpu()
@@ -171,8 +175,17 @@ def train_peer(cfg: DictConfig) -> dict:
         threshold = float(cfg.trainer.threshold_rms_e1)
         if counters.episodes_to_threshold is None and rms <= threshold:
             counters.episodes_to_threshold = counters.episodes
-        if rms < counters.best_rms_e1:  # NaN never wins
-            counters.best_rms_e1, counters.best_episode = rms, counters.episodes
+        if selection.suite is None:
+            improved = rms < counters.best_rms_e1  # NaN never wins
+            if improved:
+                counters.best_rms_e1 = rms
+        else:  # as the trainer: the selection suite's (median, p90)
+            key = selection.score(policy, logger if log else None, counters.env_steps)
+            improved = key < tuple(counters.best_validation or (float("inf"),) * 2)
+            if improved:
+                counters.best_validation = list(key)
+        if improved:
+            counters.best_episode = counters.episodes
             best["actor"] = copy.deepcopy(model.actor.state_dict())
         return results
 
@@ -201,11 +214,13 @@ def train_peer(cfg: DictConfig) -> dict:
 
     model.learn(total_timesteps=budget, callback=_callback(on_step))
     # Final deterministic evaluation of the last policy, or of the best evaluated one when
-    # trainer.keep=best (selected on the training start only), as the trainer does.
+    # trainer.keep=best (on the training start, or on trainer.selection_suite), as the trainer.
     final = evaluate(out_dir=None if keep_best else out)
     if keep_best and "actor" in best:
         model.actor.load_state_dict(best["actor"])
         final = evaluate(out_dir=out, log=False)
+    if selection.active:  # once, after selection: the kept policy
+        final["suites"] = selection.report(policy, out)
     counters.wall_time_s = time.perf_counter() - t_wall0
     export_peer_policy(out, module.to("cpu"), cfg, loop.order)
     metrics = {
