@@ -3,13 +3,14 @@ the plant on the same footing as our agent (docs/baselines.md), written as a sta
 
 Same footing: the gymnasium env (rlsmc/training/gym_env.py) runs THE transition of our TorchRL
 env — the same observation (env.features), reward, bound, horizon, initial-state distribution and
-per-episode truth randomisation — and the sample budget is ours: peer.total_timesteps = null
-means trainer.episodes × env.horizon env samples, what our trainer collects (its episodes are
-counted over all env.batch_size copies; here the copies are a DummyVecEnv). SB3 needs a bounded action: u1 ∈ [−peer.action_bound, peer.action_bound]. The
-periodic and final deterministic evaluations, episodes_to_threshold, trainer.keep and the
-exported policy are the trainer's (rlsmc/training/trainer.py), model selection on
-trainer.selection_suite and the report suites included, so report.py, figures and
-scripts/evaluate.py controller=policy read a peer's run dir like any of ours.
+per-episode truth and reference draws — and the sample budget is ours: peer.total_timesteps =
+null means trainer.episodes × env.horizon env samples, what our trainer collects (its episodes
+are counted over all env.batch_size copies; here the copies are a DummyVecEnv). SB3 needs a
+bounded action: u1 ∈ [−peer.action_bound, peer.action_bound]. The periodic and final
+deterministic evaluations, episodes_to_threshold, trainer.keep (on the training start, or on
+trainer.selection_suite), the report suites and the exported policy are the trainer's
+(rlsmc/training/trainer.py), so report.py, figures and scripts/evaluate.py controller=policy
+read a peer's run dir like any of ours.
 """
 
 from __future__ import annotations
