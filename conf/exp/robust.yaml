@@ -5,11 +5,11 @@
 # 1. starts drawn from the operating region [-2, 2]^2 (x_hat0 = x0);
 # 2. the true plant's m, k within ±10 %, c_quad, b within ±20 % of the paper's truth, redrawn
 #    per episode and env copy (the test suite's plants lie outside: m ±15 %, c_quad, b ±30 %);
-# 3. references drawn per episode and copy: sines y = A sin(ω t) + offset over the ranges below,
-#    and a quarter of them smooth steps (the test suite's references are single points inside);
-# 4. 8 env copies with one update per transition (update-to-data ratio 1);
-# 5. the kept policy is the best periodic evaluation on the validation suite (median, then p90);
+# 3. 8 env copies with one update per transition (update-to-data ratio 1);
+# 4. the kept policy is the best periodic evaluation on the validation suite (median, then p90);
 #    the test suite is evaluated once on it (metrics.json: final.suites.test), never selects.
+# Not here: reference draws (env.reference_draws), which slowed learning several-fold at this
+# budget (exploration.md, E3-E7); the other references of the test suite are extrapolation.
 defaults:
   - plant_base
   - override /uncertainty: randomise
@@ -18,15 +18,12 @@ env:
   x0_low: [-2.0, -2.0]
   x0_high: [2.0, 2.0]
   batch_size: 8
-  reference_draws:
-    sine: {amplitude: [0.5, 1.8], omega: [0.5, 2.2], offset: [-1.5, 0.5]}
-    smooth_step: {weight: 0.25, end: [-1.0, 1.0]}
 uncertainty:
   randomise: {m: [0.72, 0.88], c_quad: [1.76, 2.64], k: [4.95, 6.05], b: [1.2, 1.8]}
 trainer:
   episodes: 800
   updates_per_step: 8
-  eval_every: 40
+  eval_every: 20
   keep: best
   selection_suite: validation
   report_suites: [test]
