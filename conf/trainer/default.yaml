@@ -12,6 +12,12 @@ keep: last
 # (metrics.json final.suites.<name>, suite_<name>.{json,md,png}); never used for selection.
 selection_suite: null  # e.g. validation
 report_suites: []      # e.g. [test]
+# A population: K independent agents trained in one process, batched (docs/sweeps.md); agent k
+# writes <run dir>/agent_<k>/ exactly as the single run of seed population_seeds[k] (null:
+# seed + k) and its per-agent values, e.g. population_values: {env: {q_u: [0, 0.1]}}.
+population: 1
+population_seeds: null
+population_values: {}
 checkpoint_every: 10   # episodes between checkpoints (0: none)
 resume: null           # a run dir to continue
 progress: true         # progress bar on stderr

@@ -24,6 +24,7 @@ from rlsmc.agent.config import (
     ExplorationConfig,
     OptimConfig,
 )
+from rlsmc.config.population import check_population
 from rlsmc.control.config import SMCConfig
 from rlsmc.dynamics.plants import PLANT
 from rlsmc.dynamics.reference import REFERENCE
@@ -78,6 +79,10 @@ class TrainerConfig:
     # held-out suites (conf/suite/, rlsmc/training/selection.py): selection and reports
     selection_suite: str | None = key(default=None)
     report_suites: list[str] = key(default=[])
+    # a population of K agents in one process (rlsmc/training/population.py, docs/sweeps.md)
+    population: int = key(ge(1), default=1)
+    population_seeds: list[int] | None = key(each(ge(0)), default=None)  # null: seed, seed+1, …
+    population_values: dict[str, Any] = key(default={})  # per-agent values, {env: {q_u: [..]}}
 
 
 @node
@@ -157,6 +162,8 @@ class Entry:
         """The declarations, then the rules of the model-based parts (plants, surface, gains,
         uncertainty: cheap to build), so that they too fail before anything is written."""
         validate_config(cfg, self.root)
+        if self.root.entry == TRAIN:
+            check_population(cfg)
         make_loop(cfg, make_physics(cfg))
 
     def unread(self, overrides: Iterable[tuple[str, str]]) -> list[str]:

@@ -22,6 +22,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from rlsmc.agent.factory import STORED_KEYS, build_agent
 from rlsmc.agent.update import replay_update
+from rlsmc.config.population import check_population
 from rlsmc.config.schema import validate_config
 from rlsmc.evaluation.policy_io import export_run_policy
 from rlsmc.evaluation.rollout import Controller, make_tolerances, rollout_starts, zero_policy
@@ -49,7 +50,12 @@ from rlsmc.training.selection import Selection
 
 
 def train(cfg: DictConfig) -> dict:
-    """Train DDPG on the coupled plants; returns (and writes) the final metrics."""
+    """Train DDPG on the coupled plants; returns (and writes) the final metrics. With
+    trainer.population > 1: K agents in one process (rlsmc/training/population.py)."""
+    if int(cfg.trainer.get("population", 1)) > 1:
+        from rlsmc.training.population import PopulationTrainer
+
+        return PopulationTrainer(cfg).run()
     return Trainer(cfg).run()
 
 
@@ -58,9 +64,12 @@ class Trainer:
     `run()`: collect → update → end of episode (log, evaluate, checkpoint) until
     trainer.episodes episodes have ended, and the final evaluation, exports and metrics."""
 
-    def __init__(self, cfg: DictConfig) -> None:
+    def __init__(self, cfg: DictConfig, resumed_at: int | None = None) -> None:
+        """`resumed_at`: a population's agent resumed by rlsmc/training/population.py (its env
+        step: TensorBoard purges from there, the config text is not written again)."""
         self.t_start = time.perf_counter()
         validate_config(cfg)
+        check_population(cfg)
         resume = load_checkpoint(cfg.trainer.resume) if cfg.trainer.resume else None
         if resume is not None:
             check_resumable(resume["config"], cfg)
@@ -89,9 +98,9 @@ class Trainer:
                 resume, self.agent, self.env, self.counters, cfg.trainer.resume
             )
             self.best.update(resume["best"])
-        purge = self.counters.env_steps if resume else None
+        purge = self.counters.env_steps if resume else resumed_at
         self.logger = Logger(cfg.logger, self.out, purge_step=purge)
-        if resume is None:
+        if resume is None and resumed_at is None:
             self.logger.text("config", f"```yaml\n{OmegaConf.to_yaml(cfg)}\n```")
         self.nominal_trajs = rollout_starts(
             self.loop, zero_policy, self.eval_starts, cfg.eval.xhat0, int(cfg.eval.horizon), cfg.env
