@@ -13,6 +13,7 @@ from pathlib import Path
 from rlsmc.runtime.errors import ConfigError
 from rlsmc.runtime.io import read_json, read_yaml
 
+POPULATION = "population.json"  # a population's run dir: its agents' dirs are the runs
 IGNORED = ("seed", "trainer.resume", "trainer.progress", "debug")  # do not change the result
 FIRST_STARTS = ("train_start", "generalisation")
 DEFAULT_METRICS = ("rms_e1", "rms_track")  # per start, when no --columns are asked for
@@ -56,12 +57,13 @@ def _natural(path: Path) -> list:
 def job_dirs(paths: Sequence[Path]) -> list[Path]:
     """Every Hydra job dir at or below the given paths: the paths in the order given, the job
     dirs below each one in natural order (a sweep's jobs by number, so its configurations come
-    in the order of its grid)."""
+    in the order of its grid). A population's dir is not a job; its agent_<k>/ dirs are."""
     found: dict[Path, None] = {}
     for path in paths:
         below = {p.parent for p in path.rglob(".hydra") if p.is_dir()}
         if (path / ".hydra").is_dir():
             below.add(path)
+        below = {job for job in below if not (job / POPULATION).is_file()}
         found |= dict.fromkeys(sorted(below, key=_natural))
     return list(found)
 

@@ -31,6 +31,7 @@ from rlsmc.agent.population_replay import FIELDS, PopulationReplay
 from rlsmc.agent.population_update import PopulationUpdater
 from rlsmc.config.population import check_population, population_size
 from rlsmc.config.schema import validate_config
+from rlsmc.reporting.runs import POPULATION as MARKER  # report.py skips the dir
 from rlsmc.runtime.io import write_json
 from rlsmc.sim.physics import make_loop, make_physics
 from rlsmc.training.env import make_env
@@ -106,6 +107,15 @@ class PopulationTrainer:
         if resume is not None:
             self.carrier = restore_population(resume, self)
         self.times = {"env": 0.0, "update": 0.0, "eval": 0.0}
+        write_json(self.out / MARKER, self.summary())
+
+    def summary(self) -> dict:
+        """population.json: the population's agents (report.py reads their dirs, not this one)."""
+        return {
+            "population": self.K,
+            "agents": [str(Path(a.out).relative_to(self.out)) for a in self.agents],
+            "seeds": [int(a.cfg.seed) for a in self.agents],
+        }
 
     def _make_env(self, per: list[DictConfig]) -> TransformedEnv:
         """One env of K·B copies (agent k's are k·B … k·B + B − 1), each with its agent's q_u."""
@@ -142,14 +152,8 @@ class PopulationTrainer:
             metrics.append(a.finish(loop_s))
         if self.cfg.trainer.checkpoint_every:
             self.checkpoint()
-        summary = {
-            "population": self.K,
-            "agents": [str(Path(a.out).relative_to(self.out)) for a in self.agents],
-            "seeds": [int(a.cfg.seed) for a in self.agents],
-            "loop_time_s": loop_s,
-            "time_split_s": self.times,
-        }
-        write_json(self.out / "population.json", summary)
+        summary = {**self.summary(), "loop_time_s": loop_s, "time_split_s": self.times}
+        write_json(self.out / MARKER, summary)
         rms = [m["final"]["train_start"]["rms_e"][0] for m in metrics]
         return {"final": {"train_start": {"rms_e": [sum(rms) / len(rms)]}}, "agents": metrics}
 

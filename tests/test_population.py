@@ -1,0 +1,168 @@
+"""trainer.population: K agents in one process. Agent k matches the single run of its seed to
+float tolerance after 50+ updates, a population is deterministic, a SIGKILLed population resumes
+exactly, and report.py tabulates a population sweep's agent dirs as single runs. (A population
+of one is the single run itself: tests/test_golden.py runs it with trainer.population: 1.)"""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from rlsmc.agent.ensemble import agent_state
+from rlsmc.training.population import PopulationTrainer
+from rlsmc.training.trainer import Trainer
+
+from .conftest import ROOT, compose_config
+
+SHORT = [
+    "+exp=smoke",
+    "trainer.episodes=6",  # 60 env steps, warm-up 8: 53 updates
+    "trainer.progress=false",
+    "logger.enabled=false",
+    "trainer.checkpoint_every=0",
+]
+
+
+def _weights_diff(pop: PopulationTrainer, k: int, single: Trainer) -> float:
+    diff = 0.0
+    for stacked, module in ((pop.actor, single.agent.actor), (pop.critic, single.agent.critic)):
+        want, got = module.module.state_dict(), agent_state(stacked, k)
+        diff = max(diff, *(float((want[n] - got[n]).abs().max()) for n in want))
+    return diff
+
+
+def test_agent_k_matches_its_single_run(tmp_path):
+    cfg = compose_config("train", [*SHORT, "trainer.population=2", "seed=4"], tmp_path / "pop")
+    pop = PopulationTrainer(cfg)
+    metrics = pop.run()["agents"]
+    for k, seed in enumerate((4, 5)):
+        single = Trainer(compose_config("train", [*SHORT, f"seed={seed}"], tmp_path / f"s{k}"))
+        want = single.run()
+        assert metrics[k]["seed"] == seed
+        assert metrics[k]["updates"] == want["updates"] >= 50
+        assert _weights_diff(pop, k, single) <= 1e-5
+        assert metrics[k]["episode_returns"] == pytest.approx(want["episode_returns"], rel=1e-4)
+
+
+def test_per_agent_values_and_explicit_seeds(tmp_path):
+    over = [
+        *SHORT,
+        "trainer.episodes=2",
+        "trainer.population=2",
+        "trainer.population_seeds=[3,3]",
+        "+trainer.population_values.env.q_u=[0,0.5]",
+        "+trainer.population_values.optim.tau=[0.005,0.01]",
+    ]
+    pop = PopulationTrainer(compose_config("train", over, tmp_path / "pop"))
+    metrics = pop.run()["agents"]
+    assert [m["seed"] for m in metrics] == [3, 3]
+    assert [a.cfg.env.q_u for a in pop.agents] == [0.0, 0.5]
+    single_over = [*SHORT, "trainer.episodes=2", "seed=3", "env.q_u=0.5", "optim.tau=0.01"]
+    single = Trainer(compose_config("train", single_over, tmp_path / "s"))
+    single.run()
+    assert _weights_diff(pop, 1, single) <= 1e-5
+    overrides = (tmp_path / "pop" / "agent_1" / ".hydra" / "overrides.yaml").read_text()
+    assert "env.q_u=0.5" in overrides and "seed=3" in overrides
+
+
+def test_same_seed_twice_is_identical(tmp_path):
+    runs = []
+    for name in ("a", "b"):
+        cfg = compose_config("train", [*SHORT, "trainer.episodes=3", "trainer.population=2"])
+        cfg.paths.output_dir = str(tmp_path / name)
+        runs.append(PopulationTrainer(cfg).run()["agents"])
+    keys = ("episode_returns", "final", "updates")
+    assert [{k: m[k] for k in keys} for m in runs[0]] == [{k: m[k] for k in keys} for m in runs[1]]
+
+
+# -- subprocesses: resume after SIGKILL, a sweep of populations tabulated ------------------------
+ARGS = [
+    "+exp=smoke",
+    "trainer.episodes=8",
+    "trainer.population=3",
+    "trainer.checkpoint_every=1",
+    "trainer.eval_every=1",
+    "logger.figures=false",
+]
+COMPARED = ("final", "episode_returns", "episodes", "env_steps", "updates", "seed")
+
+
+def _train(*args: str) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, str(ROOT / "scripts" / "train.py"), *ARGS, *args],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def _results(run_dir: Path) -> list[dict]:
+    out = []
+    for k in range(3):
+        metrics = json.loads((run_dir / f"agent_{k}" / "metrics.json").read_text())
+        out.append({key: metrics[key] for key in COMPARED})
+    return out
+
+
+def _complete(run_dir: Path) -> bool:
+    return all((run_dir / f"agent_{k}" / "metrics.json").is_file() for k in range(3))
+
+
+def test_sigkill_then_resume_matches_uninterrupted(tmp_path):
+    ref = tmp_path / "ref"
+    proc = _train(f"hydra.run.dir={ref}")
+    assert proc.wait(timeout=300) == 0, proc.stderr.read()
+    run_dir = tmp_path / "run"
+    proc = _train(f"hydra.run.dir={run_dir}")
+    deadline = time.time() + 120
+    while not (run_dir / "population.pt").exists() and time.time() < deadline:
+        time.sleep(0.05)
+    time.sleep(0.5)
+    killed = proc.poll() is None
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    attempts = 0
+    while not _complete(run_dir):
+        attempts += 1
+        assert attempts < 5
+        proc = _train(f"trainer.resume={run_dir}", f"hydra.run.dir={tmp_path / f'r{attempts}'}")
+        assert proc.wait(timeout=300) == 0, proc.stderr.read()
+    assert killed
+    assert _results(run_dir) == _results(ref)
+
+
+def test_a_sweep_of_populations_is_tabulated_per_agent(tmp_path):
+    sweep = tmp_path / "sweep"
+    cmd = [
+        sys.executable,
+        str(ROOT / "scripts" / "train.py"),
+        "-m",
+        "+exp=smoke",
+        "trainer.episodes=2",
+        "trainer.population=2",
+        "env.q_u=0,0.1",
+        "logger.enabled=false",
+        f"hydra.sweep.dir={sweep}",
+    ]
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    report = subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "report.py"), str(sweep)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert report.returncode == 0, report.stderr
+    rows = (sweep / "runs.csv").read_text().splitlines()
+    assert len(rows) == 1 + 4  # header, 2 jobs x 2 agents
+    assert not (sweep / "report.md").read_text().count("no metrics.json")
+    table = (sweep / "report.md").read_text()
+    assert "env.q_u=0 " in table or "env.q_u=0 |" in table or "env.q_u=0" in table
