@@ -1,14 +1,17 @@
 """Networks with a leading population dimension: K agents' copies of one network as one module.
 
 `stack_networks(nets)` deep-copies the first network and replaces each of its nn.Linear layers
-by an EnsembleLinear holding the K networks' layers stacked (weight [K, out, in], bias [K, out]:
-the nn.Linear layout with a leading K). Everything else (ReLU, the SMC head, σ from the observed
+by an EnsembleLinear holding the K networks' layers stacked (weight_t [K, in, out]: the
+transposed weights, which baddbmm reads without a copy; bias [K, out]). Everything else (ReLU, the SMC head, σ from the observed
 error, the critic's concatenation) acts on the last dimension and is shared, so the stacked
-module maps [K, N, in] to [K, N, out] and agent k's slice of every parameter is exactly the
-single network's state-dict entry (`agent_state`, `load_agent_state`).
+module maps [K, N, in] to [K, N, out], and agent k's slice of every parameter (transposed back
+for a weight) is exactly the single network's state-dict entry (`agent_state`,
+`load_agent_state`).
 
 Measured against tensordict's EnsembleModule and torch.func.stack_module_state + vmap on this
-machine (benchmarks/population.py: `population_methods`): the batched matmuls are the fastest.
+machine (benchmarks/population.py: `population_methods`): the batched matmuls are the fastest, and with the transposed layout faster than K separate
+nn.Linear calls at 512 wide too (the [K, out, in] layout was slower there: baddbmm copies a
+transposed operand).
 """
 
 from __future__ import annotations
@@ -26,11 +29,12 @@ class EnsembleLinear(nn.Module):
     def __init__(self, layers: Sequence[nn.Linear]) -> None:
         super().__init__()
         self.in_features, self.out_features = layers[0].in_features, layers[0].out_features
-        self.weight = nn.Parameter(torch.stack([m.weight.detach() for m in layers]).clone())
+        weights = torch.stack([m.weight.detach().t() for m in layers])
+        self.weight_t = nn.Parameter(weights.contiguous())
         self.bias = nn.Parameter(torch.stack([m.bias.detach() for m in layers]).clone())
 
     def forward(self, x: Tensor) -> Tensor:
-        return torch.baddbmm(self.bias.unsqueeze(-2), x, self.weight.transpose(-1, -2))
+        return torch.baddbmm(self.bias.unsqueeze(-2), x, self.weight_t)
 
 
 def stack_networks(nets: Sequence[nn.Module]) -> nn.Module:
@@ -51,15 +55,20 @@ def population_size(stacked: nn.Module) -> int:
 
 def agent_state(stacked: nn.Module, k: int) -> dict[str, Tensor]:
     """Agent k's state dict in the single network's layout (parameters sliced, buffers shared)."""
-    params = dict(stacked.named_parameters())
-    return {
-        name: (value[k] if name in params else value).detach().clone()
-        for name, value in stacked.state_dict().items()
-    }
+    params, out = dict(stacked.named_parameters()), {}
+    for name, value in stacked.state_dict().items():
+        if name.endswith(".weight_t"):
+            out[name.removesuffix("_t")] = value[k].t().clone()
+        else:
+            out[name] = (value[k] if name in params else value).detach().clone()
+    return out
 
 
 def load_agent_state(stacked: nn.Module, k: int, state: dict[str, Tensor]) -> None:
     """Write a single network's state dict into agent k's slice."""
     with torch.no_grad():
         for name, param in stacked.named_parameters():
-            param[k].copy_(state[name])
+            if name.endswith(".weight_t"):
+                param[k].copy_(state[name.removesuffix("_t")].t())
+            else:
+                param[k].copy_(state[name])

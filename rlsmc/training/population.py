@@ -25,7 +25,7 @@ from omegaconf import DictConfig
 from tensordict import TensorDictBase
 from torchrl.envs import InitTracker, TransformedEnv
 
-from rlsmc.agent.ensemble import agent_state, load_agent_state, stack_networks
+from rlsmc.agent.ensemble import agent_state, stack_networks
 from rlsmc.agent.population_noise import PopulationOU
 from rlsmc.agent.population_replay import FIELDS, PopulationReplay
 from rlsmc.agent.population_update import PopulationUpdater
@@ -229,9 +229,6 @@ class PopulationTrainer:
         a = self.agents[k].agent
         a.actor.module.load_state_dict(agent_state(self.actor, k))
         a.critic.module.load_state_dict(agent_state(self.critic, k))
-
-    def load_agent(self, k: int, actor: dict) -> None:
-        load_agent_state(self.actor, k, actor)
 
     def checkpoint(self) -> None:
         elapsed = time.perf_counter() - self.agents[0].t_wall0
