@@ -2,16 +2,16 @@
 
 `stack_networks(nets)` deep-copies the first network and replaces each of its nn.Linear layers
 by an EnsembleLinear holding the K networks' layers stacked (weight_t [K, in, out]: the
-transposed weights, which baddbmm reads without a copy; bias [K, out]). Everything else (ReLU, the SMC head, σ from the observed
-error, the critic's concatenation) acts on the last dimension and is shared, so the stacked
-module maps [K, N, in] to [K, N, out], and agent k's slice of every parameter (transposed back
-for a weight) is exactly the single network's state-dict entry (`agent_state`,
-`load_agent_state`).
+transposed weights, which baddbmm reads without a copy; bias [K, out]). Everything else (ReLU,
+the SMC head, σ from the observed error, the critic's concatenation) acts on the last dimension
+and is shared, so the stacked module maps [K, N, in] to [K, N, out], and agent k's slice of
+every parameter (transposed back for a weight) is exactly the single network's state-dict entry
+(`agent_state`, `load_agent_state`).
 
 Measured against tensordict's EnsembleModule and torch.func.stack_module_state + vmap on this
-machine (benchmarks/population.py: `population_methods`): the batched matmuls are the fastest, and with the transposed layout faster than K separate
-nn.Linear calls at 512 wide too (the [K, out, in] layout was slower there: baddbmm copies a
-transposed operand).
+machine (benchmarks/population.py, docs/bench/population.json): the batched matmuls are the
+fastest, and in this transposed layout faster than K separate nn.Linear calls at 512 wide too
+(the [K, out, in] layout was slower there: baddbmm then copies a transposed operand).
 """
 
 from __future__ import annotations
