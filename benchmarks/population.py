@@ -157,6 +157,7 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.population")
     parser.add_argument("--episodes", type=int, default=4, help="per run (horizon 70)")
     parser.add_argument("--equivalence-episodes", type=int, default=2)
+    parser.add_argument("--widths", type=int, nargs="+", default=[64, 512], choices=[64, 512])
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
@@ -166,7 +167,7 @@ def main(argv: list[str] | None = None) -> None:
         tmp = Path(tmp)
         methods = {w: network_methods(w) for w in (64, 512)}
         equivalence = side_by_side(64, args.equivalence_episodes, tmp / "eq")
-        runs = {w: side_by_side(w, args.episodes, tmp / "speed") for w in (64, 512)}
+        runs = {w: side_by_side(w, args.episodes, tmp / "speed") for w in args.widths}
     details = {
         "agents": K,
         "methods_cpu_s_per_call": methods,
@@ -180,8 +181,7 @@ def main(argv: list[str] | None = None) -> None:
     results_path = args.out / "results.json"
     results = json.loads(results_path.read_text()) if results_path.is_file() else {}
     results |= {
-        "population_speedup_64": runs[64]["speedup_wall"],
-        "population_speedup_512": runs[512]["speedup_wall"],
+        **{f"population_speedup_{w}": runs[w]["speedup_wall"] for w in runs},
         "population_equivalence_max_abs": equivalence["max_abs_weight_diff"],
         "population": {k: details[k] for k in ("agents", "machine", "versions")}
         | {

@@ -68,6 +68,26 @@ CASES = {
         ["-m", "plant=duffing,foo"],
         ["plant=foo", "no such plant option", "available: chain3"],
     ),
+    "population_zero": (
+        "train.py",
+        ["+exp=smoke", "trainer.population=0"],
+        ["trainer.population=0", "must be an integer >= 1"],
+    ),
+    "population_value_not_per_agent": (
+        "train.py",
+        ["+exp=smoke", "trainer.population=2", "+trainer.population_values.env.horizon=[5,6]"],
+        ["trainer.population_values.env.horizon", "not a per-agent setting"],
+    ),
+    "population_values_length": (
+        "train.py",
+        ["+exp=smoke", "trainer.population=2", "+trainer.population_values.env.q_u=[0]"],
+        ["trainer.population_values.env.q_u=[0]", "must be a list of 2 numbers"],
+    ),
+    "population_td3": (
+        "train.py",
+        ["+exp=smoke", "trainer.population=2", "loss=td3"],
+        ["loss.name='td3'", "populations train DDPG only"],
+    ),
     "multirun_nan_in_every_job": (
         "train.py",
         ["-m", "+exp=smoke", "eval.x0=[nan,0]", "seed=0,1"],

@@ -166,3 +166,16 @@ def test_a_sweep_of_populations_is_tabulated_per_agent(tmp_path):
     assert not (sweep / "report.md").read_text().count("no metrics.json")
     table = (sweep / "report.md").read_text()
     assert "env.q_u=0 " in table or "env.q_u=0 |" in table or "env.q_u=0" in table
+
+
+def test_the_population_ablation_is_ablate_qus_grid(tmp_path):
+    from rlsmc.config.population import check_population
+    from rlsmc.training.population_config import agent_configs
+
+    cfg = compose_config("train", ["+exp=ablate_qu_population"], tmp_path)
+    check_population(cfg)
+    agents = agent_configs(cfg, tmp_path)
+    grid = sorted((float(a.env.q_u), int(a.seed)) for a in agents)
+    assert grid == sorted((q, s) for q in (0, 0.01, 0.1, 1) for s in (0, 1, 2))
+    assert {a.trainer.population for a in agents} == {1}
+    assert agents[4].paths.output_dir == str(tmp_path / "agent_4")

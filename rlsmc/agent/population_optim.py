@@ -6,10 +6,10 @@ update are a few elementwise ops on [K, P] with per-agent rows: a learning rate,
 count per agent, and a mask [K] of the agents that move (the others keep parameters, moments
 and step count exactly, like a single run's skipped or finished update).
 
-The update rule is torch.optim.Adam's (L2 weight decay, bias corrections from the agent's own
-step count) and torch.nn.utils.clip_grad_norm_'s (one norm over the agent's whole network,
-coefficient max_norm / (norm + 1e-6) clamped at 1); the rounding order differs from the fused
-kernel in the last bits (tests/test_population.py: agent k against its single run).
+Adam is torch.optim.Adam's own functional step on each moving agent's row (fused or not, as
+optim.fused), clipping torch.nn.utils.clip_grad_norm_'s rule (one norm over the agent's whole
+network, coefficient max_norm / (norm + 1e-6) clamped at 1) in a different rounding order
+(tests/test_population.py: agent k against its single run).
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ from collections.abc import Sequence
 
 import torch
 from torch import Tensor, nn
+from torch.optim.adam import adam
 
 
 class FlatParams:
@@ -59,49 +60,60 @@ def clip_per_agent(grad: Tensor, max_norm: float | None) -> Tensor:
 
 
 class PopulationAdam:
-    """torch.optim.Adam over FlatParams, one row per agent (lr [K]), masked per step."""
+    """torch.optim.Adam over FlatParams, one row per agent (lr [K]): each step runs torch's own
+    functional Adam (`fused` as optim.fused) on the rows of the agents in the mask, each with
+    its own learning rate and step count; the other rows are not touched."""
 
     def __init__(
         self,
         params: FlatParams,
         lr: Sequence[float],
         weight_decay: float = 0.0,
+        fused: bool = False,
         betas: tuple[float, float] = (0.9, 0.999),
         eps: float = 1e-8,
     ) -> None:
         self.params, self.betas, self.eps = params, betas, eps
-        self.weight_decay = float(weight_decay)
+        self.weight_decay, self.fused = float(weight_decay), bool(fused)
         flat = params.flat
-        self.lr = torch.tensor(list(lr), dtype=torch.float64, device=flat.device)
+        self.lr = [float(v) for v in lr]
         self.exp_avg = torch.zeros_like(flat)
         self.exp_avg_sq = torch.zeros_like(flat)
-        self.steps = torch.zeros(flat.shape[0], dtype=torch.float64, device=flat.device)
+        self.steps = [torch.tensor(0.0) for _ in self.lr]  # torch.optim.Adam's state "step"
 
-    def step(self, grad: Tensor, mask: Tensor) -> None:
-        """One Adam step of the agents in `mask` [K] bool from their rows of `grad` [K, P]."""
+    def step(self, grad: Tensor, mask: Sequence[bool]) -> None:
+        """One Adam step of the agents in `mask` (K bools) from their rows of `grad` [K, P]."""
         (b1, b2), p = self.betas, self.params.flat
-        if self.weight_decay:
-            grad = grad.add(p, alpha=self.weight_decay)
-        steps = self.steps + mask.to(self.steps.dtype)
-        exp_avg = self.exp_avg.lerp(grad, 1 - b1)
-        exp_avg_sq = self.exp_avg_sq.mul(b2).addcmul_(grad, grad, value=1 - b2)
-        step_size = (self.lr / (1 - b1**steps)).to(p.dtype).unsqueeze(1)
-        bc2_sqrt = (1 - b2**steps).sqrt().to(p.dtype).unsqueeze(1)
-        denom = (exp_avg_sq.sqrt() / bc2_sqrt).add_(self.eps)
-        new = p - step_size * exp_avg / denom
-        keep = mask.unsqueeze(1)
-        self.exp_avg.copy_(torch.where(keep, exp_avg, self.exp_avg))
-        self.exp_avg_sq.copy_(torch.where(keep, exp_avg_sq, self.exp_avg_sq))
-        p.copy_(torch.where(keep, new, p))
-        self.steps = steps
+        for k in (k for k, on in enumerate(mask) if on):
+            adam(
+                [p[k]],
+                [grad[k]],
+                [self.exp_avg[k]],
+                [self.exp_avg_sq[k]],
+                [],
+                [self.steps[k]],
+                foreach=False,
+                fused=self.fused,
+                amsgrad=False,
+                beta1=b1,
+                beta2=b2,
+                lr=self.lr[k],
+                weight_decay=self.weight_decay,
+                eps=self.eps,
+                maximize=False,
+            )
 
-    def state_dict(self) -> dict[str, Tensor]:
-        return {"exp_avg": self.exp_avg, "exp_avg_sq": self.exp_avg_sq, "steps": self.steps}
+    def state_dict(self) -> dict:
+        return {
+            "exp_avg": self.exp_avg,
+            "exp_avg_sq": self.exp_avg_sq,
+            "steps": torch.stack(self.steps),
+        }
 
-    def load_state_dict(self, state: dict[str, Tensor]) -> None:
+    def load_state_dict(self, state: dict) -> None:
         for name in ("exp_avg", "exp_avg_sq"):
             getattr(self, name).copy_(state[name])
-        self.steps = state["steps"].to(self.steps)
+        self.steps = [s.clone() for s in state["steps"].unbind(0)]
 
 
 def soft_update(target: FlatParams, source: FlatParams, tau: Tensor, mask: Tensor) -> None:

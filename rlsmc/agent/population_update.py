@@ -47,6 +47,7 @@ class PopulationUpdater:
         tau: list[float],
         weight_decay: float,
         grad_clip: float | None,
+        fused: bool = False,
     ) -> None:
         self.actor, self.critic = actor, critic
         self.loss_function, self.terminated_key = loss_function, terminated_key
@@ -59,8 +60,8 @@ class PopulationUpdater:
         device, dtype = self.flat_actor.flat.device, self.flat_actor.flat.dtype
         self.gamma = torch.tensor(gamma, dtype=dtype, device=device).view(-1, 1, 1)
         self.tau = torch.tensor(tau, dtype=dtype, device=device)
-        self.opt_actor = PopulationAdam(self.flat_actor, actor_lr, weight_decay)
-        self.opt_critic = PopulationAdam(self.flat_critic, critic_lr, weight_decay)
+        self.opt_actor = PopulationAdam(self.flat_actor, actor_lr, weight_decay, fused)
+        self.opt_critic = PopulationAdam(self.flat_critic, critic_lr, weight_decay, fused)
 
     def losses(self, batch: dict[str, Tensor]) -> tuple[Tensor, Tensor]:
         """(loss_actor [K], loss_value [K]) of a batch of [K, N, …] tensors."""
@@ -86,9 +87,10 @@ class PopulationUpdater:
         self.flat_actor.zero_grad()
         self.flat_critic.zero_grad()
         torch.where(updated, total, torch.zeros_like(total)).sum().backward()
+        moving = updated.tolist()
         for flat, opt in ((self.flat_critic, self.opt_critic), (self.flat_actor, self.opt_actor)):
             grad = clip_per_agent(flat.grad(), self.grad_clip)
-            opt.step(grad, updated)
+            opt.step(grad, moving)
         with torch.no_grad():
             soft_update(self.flat_target_actor, self.flat_actor, self.tau, updated)
             soft_update(self.flat_target_critic, self.flat_critic, self.tau, updated)

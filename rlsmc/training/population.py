@@ -85,6 +85,7 @@ class PopulationTrainer:
             tau=[float(c.optim.tau) for c in per],
             weight_decay=float(cfg.optim.weight_decay),
             grad_clip=cfg.optim.grad_clip,
+            fused=bool(cfg.optim.fused),
         )
         seeds = [int(c.seed) for c in per]
         self.replay = PopulationReplay(
