@@ -1,10 +1,11 @@
-# Quick start: `make train` (paper_improved) and `make test` (test suite). Both set up .venv first.
+# Quick start: `make train` (the recommended +exp=robust) and `make test` (test suite). Both set up
+# .venv first.
 PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup train test test-slow lint format bench bench-all results comparison comparison-table comparison-suite plants
+.PHONY: setup train test test-slow lint format bench bench-all results results-robust results-peers comparison comparison-table comparison-suite plants
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -14,7 +15,7 @@ $(STAMP): pyproject.toml
 setup: $(STAMP)
 
 train: $(STAMP)
-	$(BIN)/python scripts/train.py +exp=paper_improved $(ARGS)
+	$(BIN)/python scripts/train.py +exp=robust $(ARGS)
 
 test: $(STAMP)
 	$(BIN)/pytest -q $(ARGS)
@@ -77,6 +78,19 @@ results: $(STAMP)
 		hydra.sweep.dir=docs/results/paper 'hydra.sweep.subdir=seed_$${seed}'
 	$(BIN)/python scripts/train.py -m +exp=paper_improved seed=$(SEEDS) trainer.progress=false \
 		hydra.sweep.dir=docs/results/paper_improved 'hydra.sweep.subdir=seed_$${seed}'
+	$(MAKE) --no-print-directory results-robust
+
+# The recommended recipe's 5 seeds (docs/results/robust/), two at a time on this machine's cores,
+# and the SB3 peers on its training distribution and sample budget (docs/results/peers/).
+results-robust: $(STAMP)
+	$(BIN)/python scripts/train.py -m +exp=robust seed=$(SEEDS) hydra/launcher=local \
+		hydra.launcher.n_jobs=2 trainer.progress=false \
+		hydra.sweep.dir=docs/results/robust 'hydra.sweep.subdir=seed_$${seed}'
+
+results-peers: $(STAMP)
+	$(BIN)/python scripts/train_peer.py -m +exp=robust seed=$(SEEDS) peer=td3,sac env.batch_size=1 \
+		trainer.progress=false hydra.sweep.dir=docs/results/peers \
+		'hydra.sweep.subdir=$${peer.algo}/seed_$${seed}'
 
 comparison: $(STAMP)
 	PY=$(BIN)/python scripts/comparison.sh $(ARGS)
