@@ -17,7 +17,7 @@ import torch
 from omegaconf import open_dict
 
 from benchmarks.agent import paper_config
-from benchmarks.record import DEFAULT_OUT, machine, versions_used, write_result
+from benchmarks.record import DEFAULT_OUT, machine, machine_line, versions_used, write_result
 from benchmarks.timing import summary
 from rlsmc.training.trainer import train
 
@@ -115,9 +115,7 @@ def main(argv: list[str] | None = None) -> None:
     results["versions"] = versions_used()
     path = write_result(args.out, "batch.json", results)
     print(table(results))
-    m = results["machine"]
-    print(f"\n{m['cpu']}, {m['cores']} cores, torch {m['torch']}, 1 thread; load average")
-    print(f"before/after {m['loadavg_before'][0]:.2f} / {m['loadavg_after'][0]:.2f}; {path}")
+    print(machine_line(results["machine"], path))
 
 
 if __name__ == "__main__":

@@ -18,7 +18,7 @@ from pathlib import Path
 import torch
 
 from benchmarks.agent import paper_config
-from benchmarks.record import DEFAULT_OUT, machine, write_result
+from benchmarks.record import DEFAULT_OUT, machine, machine_line, write_result
 from benchmarks.timing import interleaved, summary
 from rlsmc.sim.physics import make_loop, make_physics
 from rlsmc.training.env import make_env
@@ -144,9 +144,7 @@ def main(argv: list[str] | None = None) -> None:
     results["machine"] = machine(load_before)
     path = write_result(args.out, "env.json", results)
     print(table(results))
-    m = results["machine"]
-    print(f"\n{m['cpu']}, {m['cores']} cores, torch {m['torch']}, 1 thread; load average")
-    print(f"before/after {m['loadavg_before'][0]:.2f} / {m['loadavg_after'][0]:.2f}; {path}")
+    print(machine_line(results["machine"], path))
 
 
 if __name__ == "__main__":

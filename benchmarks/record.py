@@ -39,3 +39,11 @@ def write_result(out: Path, name: str, result: dict) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / name, result)
     return out / name
+
+
+def machine_line(m: dict, path: Path) -> str:
+    """What a benchmark prints after its table: the machine, the load around it, the file."""
+    return (
+        f"\n{m['cpu']}, {m['cores']} cores, torch {m['torch']}, 1 thread; load average\n"
+        f"before/after {m['loadavg_before'][0]:.2f} / {m['loadavg_after'][0]:.2f}; {path}"
+    )

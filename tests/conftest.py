@@ -32,3 +32,20 @@ def make_cfg(tmp_path):
         return compose_config(name, list(overrides), tmp_path / "run")
 
     return _make
+
+
+@pytest.fixture
+def suite_calls(monkeypatch) -> list[tuple[str, dict]]:
+    """Every suite evaluation of the test, in order: (suite name, overall aggregates)."""
+    from rlsmc.evaluation.suite_eval import SuiteEvaluator
+
+    calls: list[tuple[str, dict]] = []
+    evaluate = SuiteEvaluator.__call__
+
+    def recording(self, policy, controller):
+        report = evaluate(self, policy, controller)
+        calls.append((self.name, report["aggregates"]["overall"]))
+        return report
+
+    monkeypatch.setattr(SuiteEvaluator, "__call__", recording)
+    return calls

@@ -142,21 +142,12 @@ def test_bad_peer_settings_are_config_errors(tmp_path, override, key):
     assert not (tmp_path / "run" / "metrics.json").exists()
 
 
-def test_peer_selects_on_validation_and_reports_test_once(tmp_path, monkeypatch):
+def test_peer_selects_on_validation_and_reports_test_once(tmp_path, suite_calls):
     """Same footing as our trainer: keep=best by the validation suite's (median, p90), the test
     suite evaluated once, on the kept policy, after every validation evaluation."""
     from rlsmc.evaluation.aggregates import selection_key
-    from rlsmc.evaluation.suite_eval import SuiteEvaluator
 
-    calls: list[tuple[str, dict]] = []
-    evaluate = SuiteEvaluator.__call__
-
-    def recording(self, policy, controller):
-        report = evaluate(self, policy, controller)
-        calls.append((self.name, report["aggregates"]["overall"]))
-        return report
-
-    monkeypatch.setattr(SuiteEvaluator, "__call__", recording)
+    calls = suite_calls
     overrides = [
         *TINY,
         "trainer.eval_every=4",

@@ -11,7 +11,6 @@ import pytest
 from omegaconf import OmegaConf
 
 from rlsmc.evaluation.aggregates import selection_key
-from rlsmc.evaluation.suite_eval import SuiteEvaluator
 from rlsmc.runtime.errors import ConfigError
 from rlsmc.sim.physics import make_loop, make_physics
 from rlsmc.training.selection import Selection
@@ -39,16 +38,8 @@ def _train(out: Path, report: str) -> dict:
     return train(cfg)
 
 
-def test_selection_reads_validation_only_and_the_test_suite_never_selects(tmp_path, monkeypatch):
-    calls: list[tuple[str, dict]] = []
-    evaluate = SuiteEvaluator.__call__
-
-    def recording(self, policy, controller):
-        report = evaluate(self, policy, controller)
-        calls.append((self.name, report["aggregates"]["overall"]))
-        return report
-
-    monkeypatch.setattr(SuiteEvaluator, "__call__", recording)
+def test_selection_reads_validation_only_and_the_test_suite_never_selects(tmp_path, suite_calls):
+    calls = suite_calls
     altered = OmegaConf.load(CONF / "suite" / "test.yaml")  # other test cases, same name
     altered.groups.grid.grid = {"x1": [-1.9, 1.9, 3], "x2": [-0.3, 0.3, 2]}
     altered.groups.plants.cases[0].plant.truth.m = 0.5
