@@ -18,6 +18,8 @@ from rlsmc.evaluation.metrics import full_metrics
 
 from .conftest import CONF, ROOT
 
+EXPERIMENTS = ", ".join(sorted(p.stem for p in (CONF / "exp").glob("*.yaml")))
+
 BROKEN_YAML = "x0: [0.0, 0.0\nts: 0.1\n"  # an unclosed flow sequence: the parser stops at line 2
 
 # name: (script, arguments, pieces of the one line: key=value and the rule)
@@ -35,7 +37,7 @@ CASES = {
     "unknown_exp": (
         "evaluate.py",
         ["+exp=no_such_experiment"],
-        ["+exp=no_such_experiment", "no such exp option", "paper_improved, plant_base, smoke"],
+        ["+exp=no_such_experiment", "no such exp option", f"(available: {EXPERIMENTS})"],
     ),
     "yaml_syntax": (
         "train.py",
