@@ -133,13 +133,15 @@ def save_checkpoint(folder: str | Path, state: dict[str, Any]) -> Path:
     return path
 
 
-def load_checkpoint(run_dir: str | Path) -> dict[str, Any]:
+def load_data(run_dir: str | Path, filename: str, keys: tuple[str, ...]) -> dict[str, Any]:
+    """run_dir/filename loaded as plain data (weights_only: no code runs), with `keys`; any
+    problem is one ConfigError naming trainer.resume."""
     folder = Path(run_dir)
     if not folder.is_dir():
         raise ConfigError(f"trainer.resume={run_dir}: no such run dir")
-    path = folder / FILENAME
+    path = folder / filename
     if not path.is_file():
-        raise ConfigError(f"trainer.resume={run_dir}: no {FILENAME} in that run dir")
+        raise ConfigError(f"trainer.resume={run_dir}: no {filename} in that run dir")
     try:
         with warnings.catch_warnings():  # e.g. torch's note on a TorchScript archive
             warnings.simplefilter("ignore")
@@ -148,13 +150,18 @@ def load_checkpoint(run_dir: str | Path) -> dict[str, Any]:
         reason = load_refusal(err)
         if "it names" in reason:  # also what a checkpoint of an older rlsmc gets
             reason += "; checkpoints of rlsmc before plain-data checkpoints cannot be resumed"
-        raise ConfigError(f"trainer.resume={run_dir}: corrupt {FILENAME} ({reason})") from None
-    missing = [k for k in KEYS if not isinstance(state, dict) or k not in state]
+        raise ConfigError(f"trainer.resume={run_dir}: corrupt {filename} ({reason})") from None
+    missing = [k for k in keys if not isinstance(state, dict) or k not in state]
     if missing:
         raise ConfigError(
-            f"trainer.resume={run_dir}: corrupt {FILENAME} (no {missing[0]!r}; not written by"
+            f"trainer.resume={run_dir}: corrupt {filename} (no {missing[0]!r}; not written by"
             " rlsmc's training)"
         )
+    return state
+
+
+def load_checkpoint(run_dir: str | Path) -> dict[str, Any]:
+    state = load_data(run_dir, FILENAME, KEYS)
     for key, kind in (("config", dict), ("counters", dict), ("best", dict), ("rng", dict)):
         if not isinstance(state[key], kind):
             raise ConfigError(

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import dataclasses
 import random
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +15,7 @@ from tensordict import TensorDictBase
 
 from rlsmc.runtime.errors import ConfigError
 from rlsmc.runtime.hparams import flat_config
-from rlsmc.runtime.io import atomic_open, first_line, load_refusal
+from rlsmc.runtime.io import atomic_open, first_line
 from rlsmc.training.checkpoint import (
     _check_best,
     _check_counter,
@@ -27,6 +26,7 @@ from rlsmc.training.checkpoint import (
     _tensordict_data,
     _tensordict_from_data,
     check_resumable,
+    load_data,
 )
 
 FILENAME = "population.pt"
@@ -63,23 +63,7 @@ def save_population(folder: str | Path, state: dict) -> Path:
 
 def load_population(run_dir: str | Path, cfg) -> dict:
     """The checkpoint of the population run dir `run_dir`, whose config must be cfg's."""
-    folder = Path(run_dir)
-    if not folder.is_dir():
-        raise ConfigError(f"trainer.resume={run_dir}: no such run dir")
-    path = folder / FILENAME
-    if not path.is_file():
-        raise ConfigError(f"trainer.resume={run_dir}: no {FILENAME} in that run dir")
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            state = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as err:
-        raise ConfigError(
-            f"trainer.resume={run_dir}: corrupt {FILENAME} ({load_refusal(err)})"
-        ) from None
-    missing = [k for k in KEYS if not isinstance(state, dict) or k not in state]
-    if missing:
-        raise ConfigError(f"trainer.resume={run_dir}: corrupt {FILENAME} (no {missing[0]!r})")
+    state = load_data(run_dir, FILENAME, KEYS)
     check_resumable(state["config"], cfg)
     return state
 
