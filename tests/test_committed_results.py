@@ -1,5 +1,5 @@
 """The committed runs still mean what they say: `scripts/evaluate.py controller=policy` on every
-committed seed of docs/results/{paper,paper_improved} reproduces that run's final metrics
+committed seed of docs/results/{paper,paper_improved,robust} reproduces that run's final metrics
 (RMS e from the training start and from [2, −1]) from its policy file and its own overrides."""
 
 from __future__ import annotations
@@ -12,7 +12,8 @@ from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf, open_dict
 
 ROOT = Path(__file__).resolve().parents[1]
-RUNS = sorted((ROOT / "docs" / "results").glob("paper*/seed_*"))
+RESULTS = ROOT / "docs" / "results"
+RUNS = sorted([*RESULTS.glob("paper*/seed_*"), *RESULTS.glob("robust/seed_*")])
 # seed 0 of each experiment in the default suite, every other seed with -m slow
 CASES = [pytest.param(run, marks=() if run.name == "seed_0" else pytest.mark.slow) for run in RUNS]
 
@@ -36,4 +37,4 @@ def test_committed_policy_reproduces_its_metrics(run, tmp_path):
 
 
 def test_every_headline_seed_is_checked():
-    assert len(RUNS) == 10
+    assert len(RUNS) == 15

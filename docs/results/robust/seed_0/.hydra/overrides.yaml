@@ -1,0 +1,3 @@
+- +exp=robust
+- seed=0
+- trainer.progress=False

@@ -1,0 +1,3 @@
+- +exp=robust
+- seed=1
+- trainer.progress=False

@@ -1,0 +1,3 @@
+- +exp=robust
+- seed=2
+- trainer.progress=False

@@ -1,0 +1,3 @@
+- +exp=robust
+- seed=3
+- trainer.progress=false

@@ -1,0 +1,3 @@
+- +exp=robust
+- seed=4
+- trainer.progress=false
