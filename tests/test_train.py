@@ -136,8 +136,9 @@ EXPERIMENTS = sorted(p.stem for p in (CONF / "exp").glob("*.yaml"))
 def test_every_experiment_trains_with_a_tiny_budget(exp, make_cfg):
     cfg = make_cfg(f"+exp={exp}", *TINY)
     metrics = train(cfg)
-    assert metrics["episodes"] == 2
-    assert all(v is not None for v in metrics["final"]["train_start"]["rms_e"])
+    for m in metrics.get("agents", [metrics]):  # a population: each agent is a run
+        assert m["episodes"] == 2
+        assert all(v is not None for v in m["final"]["train_start"]["rms_e"])
 
 
 def test_same_seed_same_returns_and_weights(make_cfg, tmp_path):

@@ -10,7 +10,11 @@ from rlsmc.training.trainer import train
 
 def train_and_summarise(cfg: DictConfig) -> dict:
     """train(cfg); then the run dir, the kept policy, its RMS e1 from the named starts and each
-    report suite's aggregates on stdout (rlsmc/reporting/run_summary.py); the metrics."""
+    report suite's aggregates on stdout (rlsmc/reporting/run_summary.py), for a population
+    those of each agent; the metrics."""
     metrics = train(cfg)
-    print("\n".join([f"rlsmc: {cfg.paths.output_dir}", *summary_lines(metrics)]), flush=True)
+    lines = [f"rlsmc: {cfg.paths.output_dir}"]
+    for k, m in enumerate(metrics.get("agents", [metrics])):  # a population: each agent
+        lines += [f"agent_{k} (seed {m['seed']}):"] * ("agents" in metrics) + summary_lines(m)
+    print("\n".join(lines), flush=True)
     return metrics
