@@ -176,16 +176,7 @@ def train_peer(cfg: DictConfig) -> dict:
         threshold = float(cfg.trainer.threshold_rms_e1)
         if counters.episodes_to_threshold is None and rms <= threshold:
             counters.episodes_to_threshold = counters.episodes
-        if selection.suite is None:
-            improved = rms < counters.best_rms_e1  # NaN never wins
-            if improved:
-                counters.best_rms_e1 = rms
-        else:  # as the trainer: the selection suite's (median, p90)
-            key = selection.score(policy, logger if log else None, counters.env_steps)
-            improved = key < tuple(counters.best_validation or (float("inf"),) * 2)
-            if improved:
-                counters.best_validation = list(key)
-        if improved:
+        if selection.improved(rms, counters, policy, logger if log else None, counters.env_steps):
             counters.best_episode = counters.episodes
             best["actor"] = copy.deepcopy(model.actor.state_dict())
         return results

@@ -64,6 +64,21 @@ class Selection:
             logger.scalars({f"eval/{name}/{k}": overall[k] for k in SCALARS}, step)
         return selection_key(overall)
 
+    def improved(self, rms: float, counters, policy: Callable, logger, step: int) -> bool:
+        """Whether the policy just evaluated beats the best so far, noting its score in
+        `counters`: by RMS e1 from the training start `rms`, or with a selection suite by that
+        suite's (median, p90) (scored and logged here)."""
+        if self.suite is None:
+            better = rms < counters.best_rms_e1  # NaN never wins
+            if better:
+                counters.best_rms_e1 = rms
+            return better
+        key = self.score(policy, logger, step)
+        better = key < tuple(counters.best_validation or (float("inf"),) * 2)
+        if better:
+            counters.best_validation = list(key)
+        return better
+
     def report(self, policy: Callable, out: Path) -> dict[str, dict]:
         """Once, after selection: every report suite on the kept policy (and the selection
         suite's latest report), written as suite_<name>.{json,md}; {name: aggregates}."""

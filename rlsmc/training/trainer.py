@@ -229,16 +229,7 @@ class Trainer:
         rms = results["train_start"]["rms_e"][0]
         if c.episodes_to_threshold is None and rms <= float(self.cfg.trainer.threshold_rms_e1):
             c.episodes_to_threshold = c.episodes
-        if self.selection.suite is None:
-            improved = rms < c.best_rms_e1  # NaN never wins
-            if improved:
-                c.best_rms_e1 = rms
-        else:  # rlsmc/training/selection.py
-            key = self.selection.score(self.policy, logger, c.env_steps)
-            improved = key < tuple(c.best_validation or (float("inf"),) * 2)
-            if improved:
-                c.best_validation = list(key)
-        if improved:
+        if self.selection.improved(rms, c, self.policy, logger, c.env_steps):
             c.best_episode = c.episodes
             weights = self.agent.actor.module.state_dict()
             self.best["actor"] = {k: v.detach().clone() for k, v in weights.items()}
