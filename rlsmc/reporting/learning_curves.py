@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import sys
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -26,6 +25,7 @@ import numpy as np
 
 from rlsmc.reporting.aggregate import BOOTSTRAP_REPS, CONFIDENCE, CURVE_STATS, curve_ci
 from rlsmc.reporting.runs import configuration, job_dirs
+from rlsmc.runtime.errors import usage_error
 from rlsmc.runtime.io import atomic_open
 
 TAGS = ("eval/validation/median_rms_e1", "eval/train_start/rms_e1")  # preferred, fallback
@@ -162,19 +162,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     ns = parser.parse_args(argv)
     missing = [p for p in ns.paths if not p.is_dir()]
     if missing:
-        return _error(f"{missing[0]}: not a directory")
+        return usage_error(f"{missing[0]}: not a directory")
     if ns.reps < 0:
-        return _error(f"--reps {ns.reps}: must be an integer >= 0")
+        return usage_error(f"--reps {ns.reps}: must be an integer >= 0")
     tags = (ns.tag,) if ns.tag else TAGS
     out = ns.out or ns.paths[0] / "curves.png"
     try:
         write_curves(ns.paths, out, tags, ns.x, ns.stat, ns.reps, ns.log_y)
     except ValueError as err:
-        return _error(f"{' '.join(map(str, ns.paths))}: {err}")
+        return usage_error(f"{' '.join(map(str, ns.paths))}: {err}")
     print(out)
     return 0
-
-
-def _error(message: str) -> int:
-    print(f"rlsmc: error: {message}", file=sys.stderr)
-    return 2

@@ -40,7 +40,7 @@ from rlsmc.reporting.runs import (
     collect,
     job_dirs,
 )
-from rlsmc.runtime.errors import ConfigError
+from rlsmc.runtime.errors import ConfigError, usage_error
 from rlsmc.runtime.io import atomic_open
 
 RUN_METRICS = ("episodes_to_threshold", "wall_time_s")
@@ -150,8 +150,14 @@ def _cell(col: str, s: dict, stat: str = "mean") -> str:
     return _value(s, stat)
 
 
-def _md_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+def md_table(
+    header: Sequence[str], rows: Sequence[Sequence[str]], right_from: int | None = None
+) -> str:
+    """A markdown table; columns from index `right_from` on right-aligned (None: none)."""
+    align = [
+        "---:" if right_from is not None and i >= right_from else "---" for i in range(len(header))
+    ]
+    lines = ["| " + " | ".join(header) + " |", "|" + "".join(a + "|" for a in align)]
     lines += ["| " + " | ".join(r) + " |" for r in rows]
     return "\n".join(lines)
 
@@ -165,7 +171,7 @@ def configuration_table(
         + [_cell(c, s.stats[c], stat) if c in s.stats else "—" for c in cols]
         for s in summaries
     ]
-    return _md_table(["configuration", "runs", *cols], rows)
+    return md_table(["configuration", "runs", *cols], rows)
 
 
 def markdown(
@@ -188,7 +194,7 @@ def markdown(
         + [_fmt(r.values.get(c)) for c in cols]
         for r in runs
     ]
-    parts += [_md_table(["run", "configuration", "seed", *cols], rows), ""]
+    parts += [md_table(["run", "configuration", "seed", *cols], rows), ""]
     parts += [f"## Failed runs ({len(failures)})", ""]
     parts += [f"- `{f.name}`: {f.reason}" for f in failures] or ["none"]
     return "\n".join(parts) + "\n"
@@ -259,11 +265,6 @@ def report(
     return written
 
 
-def _error(message: str) -> int:
-    print(f"rlsmc: error: {message}", file=sys.stderr)
-    return 2
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="scripts/report.py",
@@ -299,26 +300,26 @@ def main(argv: Sequence[str] | None = None) -> int:
     ns = parser.parse_args(argv)
     missing = [p for p in ns.paths if not p.is_dir()]
     if missing:
-        return _error(f"{missing[0]}: not a directory")
+        return usage_error(f"{missing[0]}: not a directory")
     if not job_dirs(ns.paths):
-        return _error(f"{' '.join(map(str, ns.paths))}: no run dirs (.hydra/) found")
+        return usage_error(f"{' '.join(map(str, ns.paths))}: no run dirs (.hydra/) found")
     columns = [c.strip() for c in ns.columns.split(",") if c.strip()] if ns.columns else None
     for col in columns or ():
         metric, _, start = col.partition("/")
         known = metric in RUN_METRICS if not start else metric in ("rms_e1", *START_METRICS)
         if not known:
-            return _error(f"--columns: {col!r} is not <metric>/<start> or a run metric")
+            return usage_error(f"--columns: {col!r} is not <metric>/<start> or a run metric")
     into = None
     if ns.into:
         try:
             into = parse_into(ns.into)
         except ValueError as err:
-            return _error(f"--into {ns.into!r}: {err}")
+            return usage_error(f"--into {ns.into!r}: {err}")
     if ns.reps < 0:
-        return _error(f"--reps {ns.reps}: must be an integer >= 0")
+        return usage_error(f"--reps {ns.reps}: must be an integer >= 0")
     try:
         written = report(ns.paths, ns.out, columns, into, ns.into_stat, ns.reps)
     except ConfigError as err:  # a run dir's file that is not what it should be
-        return _error(str(err))
+        return usage_error(str(err))
     sys.stdout.write(written["report.md"].read_text())
     return 0

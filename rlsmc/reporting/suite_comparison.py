@@ -35,8 +35,9 @@ from pathlib import Path
 
 from rlsmc.reporting.aggregate import BOOTSTRAP_REPS, BOOTSTRAP_SEED, iqm_ci
 from rlsmc.reporting.markers import parse_into, write_between_markers
+from rlsmc.reporting.report import md_table
 from rlsmc.reporting.runs import IGNORED, _natural, _override_key, configuration
-from rlsmc.runtime.errors import ConfigError
+from rlsmc.runtime.errors import ConfigError, usage_error
 from rlsmc.runtime.io import atomic_open, read_json, read_yaml
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -325,12 +326,6 @@ def _failures(row: Row) -> str:
     return cell if len(row.runs) == 1 else f"{cell} ({c['failing_seeds']}/{len(row.runs)})"
 
 
-def _md_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|---|" + "---:|" * (len(header) - 1)]
-    lines += ["| " + " | ".join(r) + " |" for r in rows]
-    return "\n".join(lines)
-
-
 FAILURES_HEADER = "failures: worse / diverged (seeds)"
 
 
@@ -347,7 +342,7 @@ def table(comparison: Comparison, stat: str = "iqm") -> str:
         ]
         for row in comparison.rows
     ]
-    return _md_table(header, body)
+    return md_table(header, body, right_from=1)
 
 
 def readme_block(comparison: Comparison, reps: int = BOOTSTRAP_REPS) -> str:
@@ -396,7 +391,9 @@ def report_markdown(comparison: Comparison, reps: int = BOOTSTRAP_REPS) -> str:
             "",
             "## Per run",
             "",
-            _md_table(["row", "run", "configuration", *cols, "worse / diverged"], per_run),
+            md_table(
+                ["row", "run", "configuration", *cols, "worse / diverged"], per_run, right_from=1
+            ),
             "",
         ]
     )
@@ -443,11 +440,6 @@ def write(
         write_between_markers(*into, readme_block(comparison, reps))
 
 
-def _error(message: str) -> int:
-    print(f"rlsmc: error: {message}", file=sys.stderr)
-    return 2
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="scripts/suite_comparison.py",
@@ -464,17 +456,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--reps", type=int, default=BOOTSTRAP_REPS, help="bootstrap replications")
     ns = parser.parse_args(argv)
     if ns.reps < 0:
-        return _error(f"--reps {ns.reps}: must be an integer >= 0")
+        return usage_error(f"--reps {ns.reps}: must be an integer >= 0")
     into = None
     if ns.into:
         try:
             into = parse_into(ns.into)
         except ValueError as err:
-            return _error(f"--into {ns.into!r}: {err}")
+            return usage_error(f"--into {ns.into!r}: {err}")
     try:
         comparison = compare(ns.config, ns.root, not ns.no_evaluate, ns.reps)
     except ConfigError as err:
-        return _error(str(err))
+        return usage_error(str(err))
     write(comparison, ns.out, into, ns.reps)
     sys.stdout.write(readme_block(comparison, ns.reps) + "\n")
     for note in comparison.skipped:
