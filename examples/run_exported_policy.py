@@ -71,7 +71,9 @@ def load_policy(run: Path, backend: str, meta: dict):
 def torch_forward(weights: dict, net: dict):
     """The actor of policy.json "network": the trunk's Linear layers in order (trunk.0.<i>: the
     hidden layers, each followed by ReLU; trunk.1, trunk.2: linear), then for SMCActor the SMC
-    head u1 = −r − μ·sign(σ), μ = mu_scale·squash(μ_raw), σ = Σ surface_i · obs[e_index_i]."""
+    head u1 = −r − μ·sign(σ), μ = mu_scale·squash(μ_raw), σ = Σ surface_i · obs[e_index_i];
+    SMCAffineActor: the trunk reads obs[trunk_index] and u1 = −r0 − ρ·û − μ·sign(σ) with
+    ρ = gain_scale·tanh(ρ_raw), û = obs[u_hat_index]."""
     import torch
     import torch.nn.functional as F
 
@@ -80,8 +82,10 @@ def torch_forward(weights: dict, net: dict):
         key=lambda name: [int(i) for i in name.split(".")[1:]],  # trunk.0.0 < trunk.0.2 < trunk.1
     )
 
+    affine = net["class"] == "SMCAffineActor"
+
     def forward(obs):
-        h = obs
+        h = obs.index_select(-1, weights["trunk_index"]) if affine else obs
         for name in layers:
             h = F.linear(h, weights[f"{name}.weight"], weights[f"{name}.bias"])
             if name.startswith("trunk.0."):
@@ -92,7 +96,11 @@ def torch_forward(weights: dict, net: dict):
         squash = torch.tanh if net["squash"] == "tanh" else torch.sigmoid
         mu = float(net["mu_scale"]) * squash(mu_raw)
         sigma = (obs.index_select(-1, weights["e_index"]) * weights["surface"]).sum(-1, True)
-        return -r - mu * torch.sign(sigma)
+        u1 = -r - mu * torch.sign(sigma)
+        if affine:
+            rho = float(net["gain_scale"]) * torch.tanh(h[..., 2:3])
+            u1 = u1 - rho * obs.index_select(-1, weights["u_hat_index"])
+        return u1
 
     return forward
 
@@ -141,7 +149,7 @@ def main(argv=None) -> int:
 
     def observe(t, x, xh):
         parts = {"e": x - xh, "x": x, "x_hat": xh, "ref": reference(cfg["reference"], t, n)}
-        parts["t"] = np.array([t])
+        parts["t"], parts["u_hat"] = np.array([t]), np.array([u_hat(t, x)])
         return np.concatenate([parts[f] for f in meta["features"]]).astype(np.float32)
 
     x = np.array(args.x0 if args.x0 is not None else env["x0"], dtype=float)

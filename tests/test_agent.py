@@ -7,7 +7,7 @@ import torch
 from torchrl.envs import InitTracker, TransformedEnv
 
 from rlsmc.agent.components import make_actor, make_critic, make_loss
-from rlsmc.agent.networks import SMCActor, SMCHead
+from rlsmc.agent.networks import SMCActor, SMCAffineActor, SMCHead
 from rlsmc.sim.physics import make_loop, make_physics
 from rlsmc.training.env import make_env
 
@@ -105,3 +105,67 @@ def test_actor_loss_moves_actor_only(make_cfg):
     critic_grads = [p.grad for p in loss.value_network_params.values(True, True)]
     assert any(g is not None and g.abs().sum() > 0 for g in actor_grads)
     assert all(g is None or g.abs().sum() == 0 for g in critic_grads)
+
+
+def _affine(gain_scale: float = 0.5) -> SMCAffineActor:
+    # obs = (e1, e2, x1, x2, y, y', y'', u_hat): trunk reads e and x, û at column 7
+    torch.manual_seed(0)
+    return SMCAffineActor(
+        8, [0, 1], [7], [0, 1, 2, 3], [1.0, 0.5], [16], 8, "tanh", 2.0, gain_scale
+    )
+
+
+def test_affine_head_is_minus_r0_minus_gain_u_hat_minus_mu_sign_sigma():
+    actor = _affine()
+    obs = torch.randn(256, 8) * 3
+    raw = actor.trunk(obs[:, :4])
+    r0, mu, rho = raw[:, :1], 2.0 * torch.tanh(raw[:, 1:2]), 0.5 * torch.tanh(raw[:, 2:3])
+    sigma = obs[:, :1] + 0.5 * obs[:, 1:2]
+    expected = -r0 - rho * obs[:, 7:8] - mu * torch.sign(sigma)
+    torch.testing.assert_close(actor(obs), expected, rtol=0, atol=1e-6)
+    assert rho.abs().max() < 0.5
+
+
+def test_affine_head_sees_the_reference_only_through_u_hat():
+    actor = _affine()
+    obs = torch.randn(64, 8)
+    other = obs.clone()
+    other[:, 4:7] = torch.randn(64, 3) * 5  # another reference, same e, x and û
+    torch.testing.assert_close(actor(other), actor(obs), rtol=0, atol=0)
+    other[:, 7] += 1.0  # û moves u1 by −ρ per unit
+    rho = actor.gain(actor.trunk(obs[:, :4]))
+    torch.testing.assert_close(actor(other) - actor(obs), -rho, rtol=0, atol=1e-5)
+
+
+def test_affine_gradients_reach_all_three_outputs():
+    actor = _affine()
+    obs = torch.randn(64, 8) + 0.5
+    actor(obs).sum().backward()
+    last = actor.trunk[-1].weight.grad
+    assert last.shape[0] == 3 and all(last[i].abs().sum() > 0 for i in range(3))
+
+
+def test_make_actor_places_the_affine_columns(make_cfg):
+    cfg = make_cfg("+exp=smoke", "actor=smc_affine", "env.features=[e,x,ref,u_hat]")
+    physics = make_physics(cfg)
+    env = make_env(cfg.env, make_loop(cfg, physics))
+    actor = make_actor(cfg.actor, env, physics.smc.a.tolist(), list(cfg.env.features)).module
+    assert isinstance(actor, SMCAffineActor)
+    # e1 e2 x1 x2 | y y' y'' | u_hat
+    assert actor.spec["e_index"] == [0, 1] and actor.spec["trunk_index"] == [0, 1, 2, 3]
+    assert actor.spec["u_hat_index"] == [7] and actor.trunk[0][0].in_features == 4
+    td = env.reset()
+    assert actor(td["observation"]).shape == (1, 1)
+
+
+def test_critic_reads_only_its_inputs(make_cfg):
+    cfg = make_cfg("+exp=smoke", "env.features=[e,x,u_hat]", "critic.inputs=[e,x]")
+    physics = make_physics(cfg)
+    env = make_env(cfg.env, make_loop(cfg, physics))
+    critic = make_critic(cfg.critic, env, list(cfg.env.features), 2).module
+    obs, action = torch.randn(32, 5), torch.randn(32, 1)
+    other = obs.clone()
+    other[:, 4] = 100.0  # u_hat: not read
+    torch.testing.assert_close(critic(other, action), critic(obs, action), rtol=0, atol=0)
+    other[:, 0] += 1.0  # e1: read
+    assert (critic(other, action) - critic(obs, action)).abs().max() > 0

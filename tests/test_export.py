@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 import torch
 
-from rlsmc.agent.networks import SMCActor
-from rlsmc.evaluation.policy_io import export_onnx, load_policy
+from rlsmc.agent.networks import SMCActor, SMCAffineActor
+from rlsmc.evaluation.policy_io import export_onnx, load_policy, save_policy
 
 from .conftest import ROOT
 
@@ -28,10 +28,20 @@ def _observations(count: int, dim: int) -> np.ndarray:
     return obs
 
 
-def test_onnx_matches_the_module_on_both_sides_of_the_surface(tmp_path):
+def _actor(name: str) -> torch.nn.Module:
     torch.manual_seed(0)
-    # obs = (e1, e2, x1, x2, xh1, xh2, y, y', y'', t): e at columns 0, 1; surface [1, 2]
-    actor = SMCActor(10, [0, 1], [1.0, 2.0], [32, 32], 8, "tanh", 3.0).eval()
+    # obs = (e1, e2, x1, x2, xh1, xh2, y, y', y'', t): e at columns 0, 1; surface [1, 2];
+    # the affine head reads t's column as û here (any column will do for the graph)
+    if name == "affine":
+        return SMCAffineActor(
+            10, [0, 1], [9], [0, 1, 2, 3], [1.0, 2.0], [32, 32], 8, "tanh", 3.0, 0.5
+        ).eval()
+    return SMCActor(10, [0, 1], [1.0, 2.0], [32, 32], 8, "tanh", 3.0).eval()
+
+
+@pytest.mark.parametrize("name", ["smc", "affine"])
+def test_onnx_matches_the_module_on_both_sides_of_the_surface(tmp_path, name):
+    actor = _actor(name)
     assert export_onnx(tmp_path, actor, torch.zeros(2, 10))
     session = ort.InferenceSession(str(tmp_path / "policy.onnx"))
     obs = _observations(512, 10)
@@ -41,9 +51,28 @@ def test_onnx_matches_the_module_on_both_sides_of_the_surface(tmp_path):
     want = actor(torch.from_numpy(obs)).detach().numpy()
     assert got.shape == (512, 1)
     assert np.abs(got - want).max() <= 1e-5
-    # the SMC head matters: −μ sign σ jumps across σ = 0, and ONNX reproduces the jump
-    head = actor.head(actor.trunk(torch.from_numpy(obs)), torch.zeros(512, 1)).detach().numpy()
-    assert np.abs(want - head)[sigma != 0].min() > 0
+    # the SMC head matters: u1 jumps by 2μ across σ = 0 (−μ sign σ), and ONNX reproduces it
+    at = torch.from_numpy(obs[:4])  # σ = 0 exactly (e = 0)
+    mu = actor.head.mu(actor.trunk(at.index_select(-1, _trunk_columns(actor)))[:, 1:2])
+    eps = np.zeros_like(obs[:4])
+    eps[:, 0] = 1e-6
+    sides = [session.run(None, {"observation": obs[:4] + s * eps})[0] for s in (1, -1)]
+    np.testing.assert_allclose(sides[1] - sides[0], 2 * mu.detach().numpy(), atol=1e-4)
+    assert (mu.abs() > 1e-2).all()
+
+
+def _trunk_columns(actor: torch.nn.Module) -> torch.Tensor:
+    return getattr(actor, "trunk_index", torch.arange(actor.spec["obs_dim"]))
+
+
+def test_an_affine_policy_loads_as_it_was_saved(tmp_path):
+    actor = _actor("affine")
+    meta = {"obs_dim": 10, "features": FEATURES}
+    save_policy(tmp_path, actor, torch.zeros(2, 10), meta)
+    loaded, read = load_policy(tmp_path, FEATURES)
+    obs = torch.from_numpy(_observations(64, 10))
+    assert read["network"]["class"] == "SMCAffineActor"
+    torch.testing.assert_close(loaded(obs), actor(obs), rtol=0, atol=0)
 
 
 def _script(*args: str) -> subprocess.CompletedProcess:
@@ -52,13 +81,19 @@ def _script(*args: str) -> subprocess.CompletedProcess:
     )
 
 
-@pytest.fixture(scope="module")
-def run_dir(tmp_path_factory) -> Path:
+TRAINED = {  # actor -> its overrides
+    "smc_head": ["env.features=[e,x,x_hat,ref,t]"],
+    "smc_affine": ["actor=smc_affine", "env.features=[e,x,x_hat,ref,t,u_hat]"],
+}
+
+
+@pytest.fixture(scope="module", params=list(TRAINED))
+def run_dir(tmp_path_factory, request) -> Path:
     out = tmp_path_factory.mktemp("export") / "run"
     proc = _script(
         str(ROOT / "scripts" / "train.py"),
         "+exp=smoke",
-        "env.features=[e,x,x_hat,ref,t]",
+        *TRAINED[request.param],
         f"hydra.run.dir={out}",
     )
     assert proc.returncode == 0, proc.stderr[-3000:]
@@ -67,9 +102,9 @@ def run_dir(tmp_path_factory) -> Path:
 
 def test_training_writes_onnx_next_to_the_weights(run_dir):
     meta = json.loads((run_dir / "policy.json").read_text())
-    assert meta["onnx"] == "policy.onnx" and meta["features"] == FEATURES
+    assert meta["onnx"] == "policy.onnx" and meta["features"][:5] == FEATURES
     session = ort.InferenceSession(str(run_dir / "policy.onnx"))
-    policy, _ = load_policy(run_dir, FEATURES)
+    policy, _ = load_policy(run_dir, meta["features"])
     obs = _observations(256, meta["obs_dim"])
     got = session.run(None, {"observation": obs})[0]
     want = policy(torch.from_numpy(obs)).numpy()

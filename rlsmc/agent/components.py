@@ -23,7 +23,7 @@ from rlsmc.agent.config import (
     ExplorationConfig,
     OptimConfig,
 )
-from rlsmc.agent.networks import MLPActor, SMCActor, TwoBranchCritic
+from rlsmc.agent.networks import MLPActor, SMCActor, SMCAffineActor, TwoBranchCritic
 from rlsmc.agent.target import ForeachSoftUpdate
 from rlsmc.runtime.errors import ConfigError
 from rlsmc.runtime.validate import check_node
@@ -38,6 +38,23 @@ def _act_dim(env: EnvBase) -> int:
     return env.action_spec.shape[-1]
 
 
+def feature_columns(features: Sequence[str], order: int, chosen: Sequence[str]) -> list[int]:
+    """The observation columns of the features `chosen` (of `features`), in observation order."""
+    columns, start = [], 0
+    for feat in features:
+        width = len(observation_layout([feat], order))
+        if feat in chosen:
+            columns += range(start, start + width)
+        start += width
+    return columns
+
+
+def _require(features: Sequence[str], needed: Sequence[str], where: str, why: str) -> None:
+    missing = [f for f in needed if f not in features]
+    if missing:
+        raise ConfigError(f"{where}: env.features={list(features)} lacks {missing[0]!r} ({why})")
+
+
 def make_actor(
     cfg, env: EnvBase, surface: Sequence[float], features: Sequence[str]
 ) -> TensorDictModule:
@@ -47,26 +64,46 @@ def make_actor(
     if cfg.name == "mlp":
         net: nn.Module = MLPActor(_obs_dim(env), hidden, linear)
     else:
-        if "e" not in features:
-            raise ConfigError(
-                f"env.features={list(features)}: the SMC head needs 'e' (σ = Σ a_i e_i)"
+        _require(features, ["e"], f"actor.name={cfg.name}", "the SMC head's σ = Σ a_i e_i")
+        order = len(surface)
+        e_index = feature_columns(features, order, ["e"])
+        if cfg.name == "smc_affine":
+            _require(features, ["u_hat"], "actor.name=smc_affine", "r = r0 + ρ·û reads û")
+            _require(features, list(cfg.inputs), f"actor.inputs={list(cfg.inputs)}", "trunk")
+            net = SMCAffineActor(
+                _obs_dim(env),
+                e_index,
+                feature_columns(features, order, ["u_hat"]),
+                feature_columns(features, order, list(cfg.inputs)),
+                surface,
+                hidden,
+                linear,
+                cfg.squash,
+                float(cfg.mu_scale),
+                float(cfg.gain_scale),
             )
-        layout = observation_layout(features, len(surface))
-        e_index = [layout.index(f"e{i}") for i in range(1, len(surface) + 1)]
-        net = SMCActor(
-            _obs_dim(env), e_index, surface, hidden, linear, cfg.squash, float(cfg.mu_scale)
-        )
+        else:
+            net = SMCActor(
+                _obs_dim(env), e_index, surface, hidden, linear, cfg.squash, float(cfg.mu_scale)
+            )
     return TensorDictModule(net, in_keys=["observation"], out_keys=["action"])
 
 
-def make_critic(cfg, env: EnvBase) -> ValueOperator:
+def make_critic(cfg, env: EnvBase, features: Sequence[str] = (), order: int = 0) -> ValueOperator:
+    """Q(observation, action); `critic.inputs` (features of `features`, the env's, with the
+    plant's order `order`) selects the columns it reads."""
     check_node(cfg, CriticConfig, "critic")
+    obs_index = None
+    if cfg.get("inputs") is not None:
+        _require(features, list(cfg.inputs), f"critic.inputs={list(cfg.inputs)}", "critic")
+        obs_index = feature_columns(features, order, list(cfg.inputs))
     net = TwoBranchCritic(
         _obs_dim(env),
         _act_dim(env),
         list(cfg.obs_hidden),
         list(cfg.action_hidden),
         list(cfg.joint_hidden),
+        obs_index,
     )
     return ValueOperator(net, in_keys=["observation", "action"])
 

@@ -5,9 +5,11 @@ rlsmc/agent/components.py. The actor and loss groups are one registry each: name
 from __future__ import annotations
 
 from rlsmc.runtime.keys import Options, each, ge, ge_key, gt, key, node, one_of, within
+from rlsmc.sim.observation import FEATURES
 
 SQUASHES = ("tanh", "sigmoid")
 LOSS_FUNCTIONS = ("l2", "l1", "smooth_l1")  # torchrl's distance_loss
+TRUNK_FEATURES = tuple(f for f in FEATURES if f != "u_hat")  # what smc_affine's trunk may read
 
 
 @node
@@ -27,12 +29,28 @@ class SMCHeadActorConfig(MLPActorConfig):
     mu_scale: float = key(gt(0))
 
 
-ACTORS = {"smc_head": SMCHeadActorConfig, "mlp": MLPActorConfig}
+@node
+class SMCAffineActorConfig(SMCHeadActorConfig):
+    """actor=smc_affine: the SMC head with r = r0 + ρ·û, ρ = gain_scale·tanh(ρ_raw); the trunk
+    reads the features `inputs` (env.features must hold them, 'e' and 'u_hat')."""
+
+    gain_scale: float = key(gt(0))
+    inputs: list[str] = key(each(one_of(TRUNK_FEATURES)))
+
+
+ACTORS = {
+    "smc_head": SMCHeadActorConfig,
+    "smc_affine": SMCAffineActorConfig,
+    "mlp": MLPActorConfig,
+}
 ACTOR = Options(ACTORS)
 
 
 @node
 class CriticConfig:
+    """`inputs`: the features of env.features the critic reads (null: the whole observation)."""
+
+    inputs: list[str] | None = key(each(one_of(FEATURES)), default=None)
     obs_hidden: list[int] = key(each(ge(1)))
     action_hidden: list[int] = key(each(ge(1)))
     joint_hidden: list[int] = key(each(ge(1)))

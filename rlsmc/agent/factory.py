@@ -64,7 +64,7 @@ def build_agent(
     `target_updater(loss)` replaces the configured soft update (the benchmark's baseline)."""
     surface = physics.smc.a.tolist()
     actor = make_actor(cfg.actor, env, surface, list(cfg.env.features)).to(device)
-    critic = make_critic(cfg.critic, env).to(device)
+    critic = make_critic(cfg.critic, env, list(cfg.env.features), len(surface)).to(device)
     explore = make_exploration(cfg.exploration, actor, env).to(device)
     loss = make_loss(cfg.loss, actor, critic)
     generator = torch.Generator().manual_seed(int(cfg.seed))

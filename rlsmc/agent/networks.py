@@ -84,6 +84,67 @@ class SMCActor(nn.Module):
         return self.head(self.trunk(obs), self.sigma(obs))
 
 
+class SMCAffineActor(nn.Module):
+    """The SMC head (eq. 17) with r affine in the nominal law: u1 = −r0 − ρ·û − μ·sign(σ).
+
+    The correction the plant needs is u1* = (ĝ/g − 1)·û + (f̂ − f)/g (docs/training.md): a gain
+    on û plus a function of x. The trunk reads only the observation columns `trunk_index` (by
+    default e and x, not the reference) and outputs (r0, μ_raw, ρ_raw); ρ = gain_scale·tanh(ρ_raw)
+    multiplies û, read from the observation's u_hat column. The reference then enters u1 only
+    through û, exactly as it enters u1*: what is learned on one reference holds for others."""
+
+    def __init__(
+        self,
+        obs_dim: int,
+        e_index: Sequence[int],
+        u_hat_index: Sequence[int],
+        trunk_index: Sequence[int],
+        surface: Sequence[float],
+        hidden: Sequence[int],
+        linear: int,
+        squash: str,
+        mu_scale: float,
+        gain_scale: float,
+    ) -> None:
+        super().__init__()
+        width = len(trunk_index)
+        self.trunk = nn.Sequential(
+            mlp([width, *hidden], last_activation=True),
+            nn.Linear(hidden[-1] if hidden else width, linear),
+            nn.Linear(linear, 3),
+        )
+        self.head = SMCHead(squash, mu_scale)
+        self.gain_scale = float(gain_scale)
+        self.register_buffer("e_index", torch.tensor(list(e_index), dtype=torch.long))
+        self.register_buffer("u_hat_index", torch.tensor(list(u_hat_index), dtype=torch.long))
+        self.register_buffer("trunk_index", torch.tensor(list(trunk_index), dtype=torch.long))
+        self.register_buffer("surface", torch.tensor(list(surface), dtype=torch.float32))
+        self.spec = {
+            "class": "SMCAffineActor",
+            "obs_dim": int(obs_dim),
+            "e_index": [int(i) for i in e_index],
+            "u_hat_index": [int(i) for i in u_hat_index],
+            "trunk_index": [int(i) for i in trunk_index],
+            "surface": [float(a) for a in surface],
+            "hidden": [int(h) for h in hidden],
+            "linear": int(linear),
+            "squash": str(squash),
+            "mu_scale": float(mu_scale),
+            "gain_scale": float(gain_scale),
+        }
+
+    def sigma(self, obs: Tensor) -> Tensor:
+        return (obs.index_select(-1, self.e_index) * self.surface).sum(-1, keepdim=True)
+
+    def gain(self, raw: Tensor) -> Tensor:
+        return self.gain_scale * torch.tanh(raw[..., 2:3])
+
+    def forward(self, obs: Tensor) -> Tensor:
+        raw = self.trunk(obs.index_select(-1, self.trunk_index))
+        u_hat = obs.index_select(-1, self.u_hat_index)
+        return self.head(raw[..., 0:2], self.sigma(obs)) - self.gain(raw) * u_hat
+
+
 class MLPActor(nn.Module):
     """Unstructured baseline: the same trunk, its output is u1 directly."""
 
@@ -159,6 +220,7 @@ class SequentialActor(nn.Module):
 
 ACTOR_CLASSES: dict[str, type[nn.Module]] = {
     "SMCActor": SMCActor,
+    "SMCAffineActor": SMCAffineActor,
     "MLPActor": MLPActor,
     "SequentialActor": SequentialActor,
 }
@@ -171,7 +233,8 @@ def actor_from_spec(spec: dict) -> nn.Module:
 
 
 class TwoBranchCritic(nn.Module):
-    """Q(s, a): observation branch and action branch (ReLU), concatenated, joint layers, scalar."""
+    """Q(s, a): observation branch and action branch (ReLU), concatenated, joint layers, scalar.
+    `obs_index`: the observation columns the critic reads (None: all of them)."""
 
     def __init__(
         self,
@@ -180,8 +243,14 @@ class TwoBranchCritic(nn.Module):
         obs_hidden: Sequence[int],
         action_hidden: Sequence[int],
         joint_hidden: Sequence[int],
+        obs_index: Sequence[int] | None = None,
     ) -> None:
         super().__init__()
+        if obs_index is None:
+            self.obs_index = None
+        else:
+            self.register_buffer("obs_index", torch.tensor(list(obs_index), dtype=torch.long))
+            obs_dim = len(obs_index)
         self.obs_branch = mlp([obs_dim, *obs_hidden], last_activation=True)
         self.action_branch = mlp([action_dim, *action_hidden], last_activation=True)
         joint_in = (obs_hidden[-1] if obs_hidden else obs_dim) + (
@@ -190,4 +259,6 @@ class TwoBranchCritic(nn.Module):
         self.joint = mlp([joint_in, *joint_hidden, 1], last_activation=False)
 
     def forward(self, obs: Tensor, action: Tensor) -> Tensor:
+        if self.obs_index is not None:
+            obs = obs.index_select(-1, self.obs_index)
         return self.joint(torch.cat([self.obs_branch(obs), self.action_branch(action)], dim=-1))

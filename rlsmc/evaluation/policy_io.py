@@ -41,6 +41,18 @@ SPEC = {
         "squash": "squash",
         "mu_scale": "number",
     },
+    "SMCAffineActor": {
+        "obs_dim": "width",
+        "e_index": "indices",
+        "u_hat_index": "indices",
+        "trunk_index": "indices",
+        "surface": "numbers",
+        "hidden": "widths",
+        "linear": "width",
+        "squash": "squash",
+        "mu_scale": "number",
+        "gain_scale": "number",
+    },
     "MLPActor": {"obs_dim": "width", "hidden": "widths", "linear": "width"},
     "SequentialActor": {"obs_dim": "width", "layers": "layers", "low": "number", "high": "number"},
 }
@@ -170,9 +182,10 @@ def _rebuild(meta: dict, weights: Any) -> torch.nn.Module:
         _check_spec_value(spec[key], kind, f"network.{key}")
     if spec["obs_dim"] != meta.get("obs_dim"):
         raise ValueError(f"network.obs_dim={spec['obs_dim']}: obs_dim is {meta.get('obs_dim')}")
+    for name in ("e_index", "u_hat_index", "trunk_index"):
+        if any(i >= spec["obs_dim"] for i in spec.get(name, [])):
+            raise ValueError(f"network.{name}={spec[name]}: beyond obs_dim")
     if "e_index" in spec:
-        if any(i >= spec["obs_dim"] for i in spec["e_index"]):
-            raise ValueError(f"network.e_index={spec['e_index']}: beyond obs_dim")
         if len(spec["e_index"]) != len(spec["surface"]):
             raise ValueError("network.e_index, network.surface: not one index per coefficient")
     with torch.device("meta"):
@@ -191,7 +204,7 @@ def _rebuild(meta: dict, weights: Any) -> torch.nn.Module:
                 f" {ref.dtype} {list(ref.shape)}"
             )
     module.load_state_dict(weights, strict=True, assign=True)
-    for name in ("e_index", "surface"):
+    for name in ("e_index", "u_hat_index", "trunk_index", "surface"):
         held = module.get_buffer(name) if name in spec else None
         if held is not None and not torch.equal(held, torch.tensor(spec[name], dtype=held.dtype)):
             raise ValueError(f"network.{name}={spec[name]}: policy.pt holds {held.tolist()}")

@@ -1,0 +1,16 @@
+# @package _global_
+# robust with the affine SMC head (conf/actor/smc_affine.yaml): the trunk reads e and x, the
+# nominal law u_hat enters u1 through a learned gain; the critic reads e, x, x_hat and the
+# reference (not u_hat, whose magnitude reaches ~20 from the box).
+defaults:
+  - robust
+  - override /actor: smc_affine
+  - _self_
+env:
+  features: [e, x, x_hat, ref, u_hat]
+actor:
+  hidden: [64, 64]
+  linear: 16
+critic:
+  inputs: [e, x, x_hat, ref]
+tags: [robust, affine]
