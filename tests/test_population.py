@@ -50,6 +50,31 @@ def test_agent_k_matches_its_single_run(tmp_path):
         assert metrics[k]["episode_returns"] == pytest.approx(want["episode_returns"], rel=1e-4)
 
 
+DRAWS = [  # per-episode draws inside the env: each agent's come from its own generator
+    "env.batch_size=2",
+    "env.x0_low=[-2,-2]",
+    "env.x0_high=[2,2]",
+    "env.bound=-2",  # episodes end at different samples: the agents' resets fall apart
+    "uncertainty=randomise",
+    "uncertainty.randomise.m=[0.7,0.9]",
+    "+env.reference_draws={sine: {amplitude: [0.5, 1.5]}, smooth_step: {weight: 0.5}}",
+]
+
+
+def test_agent_k_matches_its_single_run_with_draws_in_the_env(tmp_path):
+    over = [*SHORT, *DRAWS, "trainer.episodes=24"]
+    pop = PopulationTrainer(compose_config("train", [*over, "trainer.population=2"], tmp_path / "p"))
+    metrics = pop.run()["agents"]
+    for k in range(2):
+        single = Trainer(compose_config("train", [*over, f"seed={k}"], tmp_path / f"s{k}"))
+        want = single.run()
+        assert metrics[k]["updates"] == want["updates"] >= 50
+        assert _weights_diff(pop, k, single) <= 1e-5
+        assert metrics[k]["episode_returns"] == pytest.approx(want["episode_returns"], rel=1e-4)
+    returns = [m["episode_returns"] for m in metrics]
+    assert returns[0] != returns[1]  # the agents drew different episodes
+
+
 def test_per_agent_values_and_explicit_seeds(tmp_path):
     over = [
         *SHORT,

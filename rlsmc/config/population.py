@@ -75,10 +75,10 @@ def check_population(cfg: DictConfig) -> None:
     refusals = {
         "loss.name": (cfg.loss.name != "ddpg", "populations train DDPG only"),
         "optim.bf16_autocast": (bool(cfg.optim.bf16_autocast), "not with populations"),
-        "env.x0_low": (cfg.env.x0_low is not None, "per-agent draws of starts: not yet"),
-        "env.reference_draws": (cfg.env.get("reference_draws") is not None, "not yet"),
-        "uncertainty.randomise": (bool(cfg.uncertainty.randomise), "not yet"),
-        "uncertainty.noise_std": (float(cfg.uncertainty.noise_std) != 0, "not yet"),
+        "uncertainty.noise_std": (
+            float(cfg.uncertainty.noise_std) != 0,
+            "per-agent measurement noise: not yet",
+        ),
     }
     for key, (refused, why) in refusals.items():
         if refused:

@@ -61,6 +61,10 @@ class CoupledPlantEnv(EnvBase):
         )
         self.starts = Starts(x0, xhat0, x0_box, plants.dtype)
         self.rng = torch.Generator().manual_seed(0)
+        # A population's env (rlsmc/training/population.py): K groups of B/K copies, each group
+        # drawing its starts, truths and references from its own generator, in the order and at
+        # the resets its agent's single run would (set_group_seeds).
+        self.group_rngs: list[torch.Generator] | None = None
         # Per-episode randomisation of the truth (uncertainty.randomise): the draws travel in the
         # tensordict ("plant_params" [B, k]), so a saved carrier resumes the same episodes.
         self.ranges = dict(plants.uncertainty.randomise)
@@ -104,10 +108,31 @@ class CoupledPlantEnv(EnvBase):
         """Stacked initial states [count, 2, n]: x0 fixed or from the box; x̂0 = x0 unless set."""
         return self.starts.draw(count, self.rng).to(self.device)
 
+    def set_group_seeds(self, seeds: Sequence[int]) -> None:
+        """Split the copies into len(seeds) equal groups, group g's draws from a generator seeded
+        with seeds[g] (as a single env of B/K copies seeded so would draw)."""
+        if self.batch_size[0] % len(seeds):
+            raise ValueError(f"{self.batch_size[0]} copies: not {len(seeds)} equal groups")
+        self.group_rngs = [torch.Generator().manual_seed(int(s)) for s in seeds]
+
+    def _draw(self, draw, mask: Tensor | None) -> Tensor:
+        """draw(count, generator) for every copy: one call on the env's generator, or one per
+        group on its own generator — skipped (a throwaway draw) for a group none of whose copies
+        resets, as its single run would not have reset then."""
+        B = self.batch_size[0]
+        if self.group_rngs is None:
+            return draw(B, self.rng)
+        size = B // len(self.group_rngs)
+        parts = []
+        for g, rng in enumerate(self.group_rngs):
+            resets = mask is None or bool(mask.reshape(B)[g * size : (g + 1) * size].any())
+            parts.append(draw(size, rng if resets else torch.Generator()))
+        return torch.cat(parts)
+
     def _reset(self, tensordict: TensorDictBase | None, **kwargs) -> TensorDictBase:
         B = self.batch_size[0]
         mask = None if tensordict is None else tensordict.get("_reset", None)
-        X = self.initial_states(B)
+        X = self._draw(self.starts.draw, mask).to(self.device)
         t = torch.zeros(B, dtype=self.plants.dtype, device=self.device)
         ret = torch.zeros(B, 1, device=self.device)
         steps = torch.zeros(B, 1, dtype=torch.int64, device=self.device)
@@ -120,14 +145,19 @@ class CoupledPlantEnv(EnvBase):
         false = torch.zeros(B, 1, dtype=torch.bool, device=self.device)
         extra = {}
         if self.ranges:
-            draws = draw_parameters(self.ranges, B, self.rng, self.plants.dtype)
-            P = torch.stack(list(draws.values()), dim=-1).to(self.device)
+            dtype = self.plants.dtype
+
+            def truths(count: int, rng: torch.Generator) -> Tensor:
+                return torch.stack(list(draw_parameters(self.ranges, count, rng, dtype).values()), -1)
+
+            P = self._draw(truths, mask).to(self.device)
             if mask is not None and tensordict is not None and "plant_params" in tensordict.keys():
                 P = torch.where(~mask.reshape(B, 1), tensordict["plant_params"], P)
             extra["plant_params"] = P
         reference = None
         if self.references is not None:
-            R = self.references.draw(B, self.rng, self.plants.dtype).to(self.device)
+            family, dtype = self.references, self.plants.dtype
+            R = self._draw(lambda count, rng: family.draw(count, rng, dtype), mask).to(self.device)
             keep = tensordict is not None and "reference_params" in tensordict.keys()
             if mask is not None and keep:
                 R = torch.where(~mask.reshape(B, 1), tensordict["reference_params"], R)

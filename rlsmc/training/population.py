@@ -130,6 +130,7 @@ class PopulationTrainer:
         base.rules = dataclasses.replace(base.rules, q_u=q_u.repeat_interleave(self.B))
         env = TransformedEnv(base, InitTracker())
         env.set_seed(int(cfg.seed))
+        base.set_group_seeds([int(c.seed) for c in per])  # each agent's draws: its single run's
         return env
 
     # -- the loop -------------------------------------------------------------------------------

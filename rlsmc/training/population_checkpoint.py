@@ -50,6 +50,7 @@ def population_state(pop) -> dict:
             "numpy": _numpy_rng_data(np.random.get_state()),
             "python": _python_rng_data(random.getstate()),
             "env": pop.env.base_env.rng.get_state(),
+            "env_groups": [g.get_state() for g in pop.env.base_env.group_rngs or []],
         },
     }
 
@@ -87,6 +88,9 @@ def restore_population(state: dict, pop) -> TensorDictBase:
         np.random.set_state(_numpy_rng_state(rng["numpy"]))
         random.setstate(_python_rng_state(rng["python"]))
         pop.env.base_env.rng.set_state(rng["env"])
+        groups = pop.env.base_env.group_rngs or []
+        for g, saved_state in zip(groups, rng["env_groups"], strict=True):
+            g.set_state(saved_state)
     except Exception as err:
         raise ConfigError(
             f"trainer.resume={pop.out}: corrupt {FILENAME} (does not fit this population:"
