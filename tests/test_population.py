@@ -63,7 +63,8 @@ DRAWS = [  # per-episode draws inside the env: each agent's come from its own ge
 
 def test_agent_k_matches_its_single_run_with_draws_in_the_env(tmp_path):
     over = [*SHORT, *DRAWS, "trainer.episodes=24"]
-    pop = PopulationTrainer(compose_config("train", [*over, "trainer.population=2"], tmp_path / "p"))
+    cfg = compose_config("train", [*over, "trainer.population=2"], tmp_path / "p")
+    pop = PopulationTrainer(cfg)
     metrics = pop.run()["agents"]
     for k in range(2):
         single = Trainer(compose_config("train", [*over, f"seed={k}"], tmp_path / f"s{k}"))

@@ -148,7 +148,8 @@ class CoupledPlantEnv(EnvBase):
             dtype = self.plants.dtype
 
             def truths(count: int, rng: torch.Generator) -> Tensor:
-                return torch.stack(list(draw_parameters(self.ranges, count, rng, dtype).values()), -1)
+                draws = draw_parameters(self.ranges, count, rng, dtype)
+                return torch.stack(list(draws.values()), dim=-1)
 
             P = self._draw(truths, mask).to(self.device)
             if mask is not None and tensordict is not None and "plant_params" in tensordict.keys():
