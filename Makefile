@@ -81,15 +81,16 @@ results: $(STAMP)
 	$(MAKE) --no-print-directory results-robust
 
 # The recommended recipe's 5 seeds (docs/results/robust/), two at a time on this machine's cores,
-# and the SB3 peers on its training distribution and sample budget (docs/results/peers/).
+# and the SB3 peers on its training distribution and sample budget (docs/results/peers/): 8
+# copies in one batched env, SB3's default update-to-data ratio (one gradient step per sample).
 results-robust: $(STAMP)
 	$(BIN)/python scripts/train.py -m +exp=robust seed=$(SEEDS) hydra/launcher=local \
 		hydra.launcher.n_jobs=2 trainer.progress=false \
 		hydra.sweep.dir=docs/results/robust 'hydra.sweep.subdir=seed_$${seed}'
 
 results-peers: $(STAMP)
-	$(BIN)/python scripts/train_peer.py -m +exp=robust seed=$(SEEDS) peer=td3,sac env.batch_size=1 \
-		trainer.progress=false hydra.sweep.dir=docs/results/peers \
+	$(BIN)/python scripts/train_peer.py -m +exp=robust seed=$(SEEDS) peer=td3,sac env.batch_size=8 \
+		+peer.kwargs.gradient_steps=8 trainer.progress=false hydra.sweep.dir=docs/results/peers \
 		'hydra.sweep.subdir=$${peer.algo}/seed_$${seed}'
 
 comparison: $(STAMP)

@@ -14,6 +14,9 @@ peer:
   # TD3 only: Gaussian exploration noise, std in SB3's scaled action space [−1, 1]. null: SB3's
   # default, none (it explores by uniform random actions for its first learning_starts steps).
   action_noise_std: null
+  # batched: the env.batch_size copies as one batched env (our TorchRL env behind SB3's VecEnv:
+  # one transition call per step) | dummy: SB3's DummyVecEnv of PlantGyms (one call per copy).
+  vec_env: batched
   # Extra keyword arguments of the SB3 constructor (empty: SB3's defaults), e.g.
   # peer.kwargs.learning_starts=10.
   kwargs: {}

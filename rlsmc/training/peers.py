@@ -5,7 +5,8 @@ Same footing: the gymnasium env (rlsmc/training/gym_env.py) runs THE transition 
 env — the same observation (env.features), reward, bound, horizon, initial-state distribution and
 per-episode truth and reference draws — and the sample budget is ours: peer.total_timesteps =
 null means trainer.episodes × env.horizon env samples, what our trainer collects (its episodes
-are counted over all env.batch_size copies; here the copies are a DummyVecEnv). SB3 needs a
+are counted over all env.batch_size copies; here the copies are one batched VecEnv over our
+TorchRL env, rlsmc/training/gym_vec_env.py, or with peer.vec_env=dummy a DummyVecEnv). SB3 needs a
 bounded action: u1 ∈ [−peer.action_bound, peer.action_bound]. The periodic and final
 deterministic evaluations, episodes_to_threshold, trainer.keep (on the training start, or on
 trainer.selection_suite), the report suites and the exported policy are the trainer's
@@ -45,6 +46,7 @@ from rlsmc.training.progress import Counters
 from rlsmc.training.selection import Selection
 
 ALGOS = ("td3", "sac")
+VEC_ENVS = ("batched", "dummy")  # one batched env of B copies | SB3's DummyVecEnv of B PlantGyms
 
 
 @node
@@ -55,6 +57,7 @@ class PeerConfig:
     total_timesteps: int | None = key(ge(1))
     action_bound: float = key(gt(0))
     action_noise_std: float | None = key(ge(0))
+    vec_env: str = key(one_of(VEC_ENVS))
     kwargs: dict[str, Any]  # SB3 constructor keyword arguments
 
 
@@ -101,17 +104,23 @@ def _check(cfg: DictConfig) -> None:
 
 
 def make_model(cfg: DictConfig, loop):
-    """The SB3 model on env.batch_size copies of PlantGym, seeded with cfg.seed."""
+    """The SB3 model on env.batch_size copies of the plants (peer.vec_env: one batched env,
+    rlsmc/training/gym_vec_env.py, or a DummyVecEnv of PlantGyms), seeded with cfg.seed."""
     from stable_baselines3 import SAC, TD3
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.noise import NormalActionNoise
 
+    from rlsmc.training.env import make_env
     from rlsmc.training.gym_env import PlantGym
+    from rlsmc.training.gym_vec_env import BatchedPlantVecEnv
 
     bound = float(cfg.peer.action_bound)
-    venv = make_vec_env(
-        lambda: PlantGym(loop, cfg.env, action_bound=bound), n_envs=int(cfg.env.batch_size)
-    )
+    if cfg.peer.vec_env == "batched":
+        venv = BatchedPlantVecEnv(make_env(cfg.env, loop), action_bound=bound)
+    else:
+        venv = make_vec_env(
+            lambda: PlantGym(loop, cfg.env, action_bound=bound), n_envs=int(cfg.env.batch_size)
+        )
     kwargs = dict(OmegaConf.to_container(cfg.peer.kwargs, resolve=True))
     if cfg.peer.action_noise_std is not None:  # in SB3's scaled action space [−1, 1]
         std = float(cfg.peer.action_noise_std)
