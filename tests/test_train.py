@@ -208,3 +208,16 @@ def test_keep_best_exports_the_best_evaluated_policy(make_cfg, tmp_path):
         (Path(cfg.paths.output_dir) / "eval_train_start" / "metrics.json").read_text()
     )
     assert exported["rms_e"][0] == pytest.approx(final, rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    "logger", ["logger.enabled=false", "logger.figures=false", "logger.enabled=true"]
+)
+def test_no_figure_is_left_open(logger, make_cfg):
+    """Every evaluation's closed-loop figure is closed, written or not (a long run or a population
+    would otherwise hold hundreds of pyplot figures)."""
+    import matplotlib.pyplot as plt
+
+    plt.close("all")
+    train(make_cfg("+exp=smoke", "trainer.episodes=3", "trainer.eval_every=1", logger))
+    assert plt.get_fignums() == []

@@ -33,9 +33,19 @@ class Logger:
         if self.writer is not None:
             self.writer.add_text(tag, text)
 
+    @property
+    def wants_figures(self) -> bool:
+        """Whether `figure` writes anything (callers skip drawing when it does not)."""
+        return self.writer is not None and self.figures
+
     def figure(self, tag: str, fig, step: int) -> None:
-        if self.writer is not None and self.figures:
+        """Write and close `fig`; closed unwritten when figures are off (no pyplot leak)."""
+        if self.wants_figures:
             self.writer.add_figure(tag, fig, step, close=True)
+        else:
+            import matplotlib.pyplot as plt
+
+            plt.close(fig)
 
     def hparams(self, hparams: dict, metrics: dict[str, float]) -> None:
         if self.writer is not None:

@@ -66,5 +66,6 @@ def evaluate_policy(
             },
             step,
         )
-        logger.figure(f"eval/{name}", closed_loop_figure(traj, nominal[name], name), step)
+        if logger.wants_figures:
+            logger.figure(f"eval/{name}", closed_loop_figure(traj, nominal[name], name), step)
     return results

@@ -256,7 +256,8 @@ class Trainer:
         if cfg.figures.write:
             controller = Controller("policy", "nominal", self.policy)
             write_figures(cfg, controller, out / "figures", c.returns, self.logger, c.env_steps)
-        self.logger.figure("train/returns", returns_figure([c.returns]), c.env_steps)
+        if self.logger.wants_figures:
+            self.logger.figure("train/returns", returns_figure([c.returns]), c.env_steps)
         metrics = {
             "final": final,
             "episodes_to_threshold": c.episodes_to_threshold,
