@@ -14,6 +14,8 @@
 suite: test
 rows:
   - {name: "recommended (`+exp=robust`)", runs: docs/results/robust/seed_*}
+  - {name: "recommended, one population job (`trainer.population=5`)",
+     runs: docs/results/robust_population/agent_*}
   - {name: "paper (`+exp=paper`)", runs: docs/results/paper/seed_*}
   - {name: "`+exp=paper_improved`", runs: docs/results/paper_improved/seed_*}
   - {name: "DDPG-MLP (`+exp=paper actor=mlp`)", runs: docs/results/ddpg_mlp/seed_*}

@@ -1,0 +1,3 @@
+- +exp=robust
+- trainer.population=5
+- trainer.progress=false
