@@ -47,6 +47,8 @@ class SMCHead(nn.Module):
 class SMCActor(nn.Module):
     """obs → 3×512 ReLU → 64 linear → 2 → SMC head; σ = Σ a_i e_i from the observed error."""
 
+    outputs = 2  # the trunk's: r, μ_raw
+
     def __init__(
         self,
         obs_dim: int,
@@ -56,12 +58,14 @@ class SMCActor(nn.Module):
         linear: int,
         squash: str,
         mu_scale: float,
+        trunk_width: int | None = None,
     ) -> None:
         super().__init__()
+        width = obs_dim if trunk_width is None else trunk_width  # what the trunk reads
         self.trunk = nn.Sequential(
-            mlp([obs_dim, *hidden], last_activation=True),
-            nn.Linear(hidden[-1] if hidden else obs_dim, linear),  # the 64-unit linear layer
-            nn.Linear(linear, 2),
+            mlp([width, *hidden], last_activation=True),
+            nn.Linear(hidden[-1] if hidden else width, linear),  # the 64-unit linear layer
+            nn.Linear(linear, self.outputs),
         )
         self.head = SMCHead(squash, mu_scale)
         self.register_buffer("e_index", torch.tensor(list(e_index), dtype=torch.long))
@@ -84,7 +88,7 @@ class SMCActor(nn.Module):
         return self.head(self.trunk(obs), self.sigma(obs))
 
 
-class SMCAffineActor(nn.Module):
+class SMCAffineActor(SMCActor):
     """The SMC head (eq. 17) with r affine in the nominal law: u1 = −r0 − ρ·û − μ·sign(σ).
 
     The correction the plant needs is u1* = (ĝ/g − 1)·û + (f̂ − f)/g (docs/training.md): a gain
@@ -92,6 +96,8 @@ class SMCAffineActor(nn.Module):
     default e and x, not the reference) and outputs (r0, μ_raw, ρ_raw); ρ = gain_scale·tanh(ρ_raw)
     multiplies û, read from the observation's u_hat column. The reference then enters u1 only
     through û, exactly as it enters u1*: what is learned on one reference holds for others."""
+
+    outputs = 3  # r0, μ_raw, ρ_raw
 
     def __init__(
         self,
@@ -106,35 +112,17 @@ class SMCAffineActor(nn.Module):
         mu_scale: float,
         gain_scale: float,
     ) -> None:
-        super().__init__()
         width = len(trunk_index)
-        self.trunk = nn.Sequential(
-            mlp([width, *hidden], last_activation=True),
-            nn.Linear(hidden[-1] if hidden else width, linear),
-            nn.Linear(linear, 3),
-        )
-        self.head = SMCHead(squash, mu_scale)
+        super().__init__(obs_dim, e_index, surface, hidden, linear, squash, mu_scale, width)
         self.gain_scale = float(gain_scale)
-        self.register_buffer("e_index", torch.tensor(list(e_index), dtype=torch.long))
         self.register_buffer("u_hat_index", torch.tensor(list(u_hat_index), dtype=torch.long))
         self.register_buffer("trunk_index", torch.tensor(list(trunk_index), dtype=torch.long))
-        self.register_buffer("surface", torch.tensor(list(surface), dtype=torch.float32))
-        self.spec = {
+        self.spec |= {
             "class": "SMCAffineActor",
-            "obs_dim": int(obs_dim),
-            "e_index": [int(i) for i in e_index],
             "u_hat_index": [int(i) for i in u_hat_index],
             "trunk_index": [int(i) for i in trunk_index],
-            "surface": [float(a) for a in surface],
-            "hidden": [int(h) for h in hidden],
-            "linear": int(linear),
-            "squash": str(squash),
-            "mu_scale": float(mu_scale),
             "gain_scale": float(gain_scale),
         }
-
-    def sigma(self, obs: Tensor) -> Tensor:
-        return (obs.index_select(-1, self.e_index) * self.surface).sum(-1, keepdim=True)
 
     def gain(self, raw: Tensor) -> Tensor:
         return self.gain_scale * torch.tanh(raw[..., 2:3])

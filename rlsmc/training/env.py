@@ -104,10 +104,6 @@ class CoupledPlantEnv(EnvBase):
         )
 
     # -- initial states -------------------------------------------------------------------------
-    def initial_states(self, count: int) -> Tensor:
-        """Stacked initial states [count, 2, n]: x0 fixed or from the box; x̂0 = x0 unless set."""
-        return self.starts.draw(count, self.rng).to(self.device)
-
     def set_group_seeds(self, seeds: Sequence[int]) -> None:
         """Split the copies into len(seeds) equal groups, group g's draws from a generator seeded
         with seeds[g] (as a single env of B/K copies seeded so would draw)."""
