@@ -21,7 +21,7 @@ from .conftest import CONF, compose_config
 EPISODES = 5  # periodic evaluations after episodes 1..4, the final one after episode 5
 
 
-def _train(out: Path, report: str) -> dict:
+def _train(out: Path, report: str, *extra: str) -> dict:
     cfg = compose_config(
         "train",
         [
@@ -32,6 +32,7 @@ def _train(out: Path, report: str) -> dict:
             "trainer.keep=best",
             "trainer.selection_suite=validation",
             f"trainer.report_suites=[{report}]",
+            *extra,
         ],
         out,
     )
@@ -82,6 +83,15 @@ def test_selection_reads_validation_only_and_the_test_suite_never_selects(tmp_pa
     for key in ("median_rms_e1", "p90_rms_e1", "worst_rms_e1", "frac_below_threshold", "failures"):
         values = [e.value for e in acc.Scalars(f"eval/validation/{key}")]
         assert values == pytest.approx([agg[key] for _, agg in logs["test"][:EPISODES]])
+
+
+def test_selection_key_orders_the_validation_aggregates(tmp_path, suite_calls):
+    """trainer.selection_key=[worst_rms_e1]: the kept policy is the periodic evaluation with the
+    lowest worst case of the validation suite (the first of equals), whatever its median."""
+    run = _train(tmp_path / "worst", "test", "trainer.selection_key=[worst_rms_e1]")
+    worst = [agg["worst_rms_e1"] for name, agg in suite_calls[:EPISODES]]
+    assert [n for n, _ in suite_calls[:EPISODES]] == ["validation"] * EPISODES
+    assert run["policy_episode"] == 1 + worst.index(min(worst))
 
 
 def test_a_reported_case_may_not_be_a_selection_case():

@@ -13,7 +13,7 @@ import pytest
 import torch
 from omegaconf import OmegaConf
 
-from rlsmc.evaluation.aggregates import aggregate, percentile, selection_key
+from rlsmc.evaluation.aggregates import SELECTION_KEYS, aggregate, percentile, selection_key
 from rlsmc.evaluation.rollout import make_tolerances, rollout_batch, start_metrics
 from rlsmc.evaluation.suite_eval import SuiteEvaluator, rollout_suite
 from rlsmc.evaluation.suites import case_key, load_suite_node, make_suite
@@ -122,6 +122,13 @@ def test_aggregates_on_hand_made_cases():
     assert percentile([math.inf, math.inf], 50) == math.inf
     assert selection_key({"median_rms_e1": math.nan, "p90_rms_e1": 1.0}) == (math.inf, 1.0)
     assert selection_key(a) < selection_key(b)
+    # another order: the first named aggregate decides, ties by the next
+    assert selection_key(a, ("worst_rms_e1", "median_rms_e1")) == (0.5, pytest.approx(0.3))
+    lo_median = {"median_rms_e1": 0.1, "p90_rms_e1": 0.9, "worst_rms_e1": 1.0}
+    lo_p90 = {"median_rms_e1": 0.2, "p90_rms_e1": 0.3, "worst_rms_e1": 1.0}
+    assert selection_key(lo_median) < selection_key(lo_p90)
+    assert selection_key(lo_p90, ("p90_rms_e1",)) < selection_key(lo_median, ("p90_rms_e1",))
+    assert SELECTION_KEYS == ("median_rms_e1", "p90_rms_e1", "worst_rms_e1")  # the schema's rule
 
 
 # -- a suite's batched rollout equals every case rolled alone -------------------------------------

@@ -88,6 +88,12 @@ BAD_TRAIN = [
     (["env.ts=inf"], "env.ts=inf", "must be finite"),
     (["plant.truth.m=1e12"], "plant.truth: g(0)=1e-12", "|g| must be > 1e-09"),
     (["buffer.capacity=4"], "buffer.capacity=4", "must be >= buffer.batch_size (8)"),
+    (
+        ["trainer.selection_key=[p90_rms_e1,mean_rms_e1]"],
+        "trainer.selection_key=['p90_rms_e1', 'mean_rms_e1']",
+        "one of median_rms_e1, p90_rms_e1, worst_rms_e1",
+    ),
+    (["trainer.selection_key=[]"], "trainer.selection_key=[]", "a non-empty list"),
 ]
 
 

@@ -29,7 +29,7 @@ from rlsmc.control.config import SMCConfig
 from rlsmc.dynamics.plants import PLANT
 from rlsmc.dynamics.reference import REFERENCE
 from rlsmc.dynamics.uncertainty import UncertaintyConfig
-from rlsmc.runtime.keys import Rule, each, ge, ge_key, gt, key, node, one_of, pair
+from rlsmc.runtime.keys import Rule, each, ge, ge_key, gt, key, node, nonempty, one_of, pair
 from rlsmc.runtime.logger import LoggerConfig
 from rlsmc.runtime.validate import check_config, readers
 from rlsmc.sim.config import EnvConfig
@@ -78,6 +78,11 @@ class TrainerConfig:
     progress: bool
     # held-out suites (conf/suite/, rlsmc/training/selection.py): selection and reports
     selection_suite: str | None = key(default=None)
+    selection_key: list[str] = key(  # keep=best's order of the suite's overall aggregates
+        nonempty(),
+        each(one_of(("median_rms_e1", "p90_rms_e1", "worst_rms_e1"))),  # aggregates.SELECTION_KEYS
+        default=["median_rms_e1", "p90_rms_e1"],
+    )
     report_suites: list[str] = key(default=[])
     # a population of K agents in one process (rlsmc/training/population.py, docs/sweeps.md)
     population: int = key(ge(1), default=1)

@@ -3,7 +3,8 @@
 A diverged case counts as RMS e1 = +inf (its held trajectory's value would understate it: a
 non-finite action holds the last, possibly small, state). A case fails when it diverged or when
 its RMS e1 is above the nominal law's alone on the same case. The selection key of
-trainer.keep=best with a selection suite is (median, p90): lower median wins, ties by p90.
+trainer.keep=best with a selection suite is trainer.selection_key, by default (median, p90):
+lower median wins, ties by p90.
 """
 
 from __future__ import annotations
@@ -56,8 +57,11 @@ def aggregate(
     }
 
 
-def selection_key(agg: dict) -> tuple[float, float]:
-    """(median, p90) of the overall aggregates; NaN never wins (it compares as +inf)."""
-    return tuple(
-        math.inf if not x == x else float(x) for x in (agg["median_rms_e1"], agg["p90_rms_e1"])
-    )
+SELECTION_KEYS = ("median_rms_e1", "p90_rms_e1", "worst_rms_e1")  # lower is better
+DEFAULT_SELECTION_KEY = ("median_rms_e1", "p90_rms_e1")
+
+
+def selection_key(agg: dict, names: Sequence[str] = DEFAULT_SELECTION_KEY) -> tuple[float, ...]:
+    """The aggregates `names` (compared in order: the first decides, ties by the next) of the
+    overall aggregates; NaN never wins (it compares as +inf)."""
+    return tuple(math.inf if not (x := agg[n]) == x else float(x) for n in names)

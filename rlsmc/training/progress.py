@@ -15,7 +15,7 @@ class Counters:
     diverged_episodes: int = 0
     episodes_to_threshold: int | None = None
     best_rms_e1: float = float("inf")  # best deterministic RMS e1 from the training start
-    best_validation: list[float] | None = None  # with a selection suite: its best (median, p90)
+    best_validation: list[float] | None = None  # with a selection suite: its best selection key
     best_episode: int | None = None
     wall_time_s: float = 0.0
     returns: list[float] = dataclasses.field(default_factory=list)

@@ -1,7 +1,8 @@
 """Model selection on a held-out suite and the reports of the kept policy (docs/evaluation.md).
 
 `trainer.selection_suite` (validation) is evaluated at every periodic evaluation: its overall
-(median, p90) RMS e1 selects the kept actor under `trainer.keep=best`. `trainer.report_suites`
+aggregates named by `trainer.selection_key` (default (median, p90) RMS e1, compared in order)
+select the kept actor under `trainer.keep=best`. `trainer.report_suites`
 (test) are evaluated once, on the policy finally kept, and never select: a reported case that
 is also a case of the selection suite is refused before training.
 """
@@ -11,7 +12,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-from rlsmc.evaluation.aggregates import selection_key
+from rlsmc.evaluation.aggregates import DEFAULT_SELECTION_KEY, selection_key
 from rlsmc.evaluation.rollout import make_tolerances
 from rlsmc.evaluation.suite_eval import SuiteEvaluator
 from rlsmc.evaluation.suites import Suite, load_suite_node, make_suite
@@ -43,6 +44,7 @@ class Selection:
                         f" {self.suite.name}"
                     )
         self.evaluator = None if self.suite is None else self._evaluator(self.suite)
+        self.key_names = tuple(cfg.trainer.get("selection_key") or DEFAULT_SELECTION_KEY)
         self.reports: dict[str, dict] = {}  # the latest report of each suite evaluated
 
     @property
@@ -54,27 +56,27 @@ class Selection:
         horizon = int(self.cfg.eval.horizon)
         return SuiteEvaluator(suite, self.loop, self.loop, horizon, self.cfg.env, tol, threshold)
 
-    def score(self, policy: Callable, logger, step: int) -> tuple[float, float]:
-        """The selection suite's (median, p90) RMS e1 of `policy` (lower is better), logged as
+    def score(self, policy: Callable, logger, step: int) -> tuple[float, ...]:
+        """The selection suite's trainer.selection_key of `policy` (lower is better), logged as
         eval/<suite>/… against env step `step` unless `logger` is None."""
         report = self.reports[self.evaluator.name] = self.evaluator(policy, "policy")
         overall = report["aggregates"]["overall"]
         if logger is not None:
             name = self.evaluator.name
             logger.scalars({f"eval/{name}/{k}": overall[k] for k in SCALARS}, step)
-        return selection_key(overall)
+        return selection_key(overall, self.key_names)
 
     def improved(self, rms: float, counters, policy: Callable, logger, step: int) -> bool:
         """Whether the policy just evaluated beats the best so far, noting its score in
         `counters`: by RMS e1 from the training start `rms`, or with a selection suite by that
-        suite's (median, p90) (scored and logged here)."""
+        suite's trainer.selection_key (scored and logged here)."""
         if self.suite is None:
             better = rms < counters.best_rms_e1  # NaN never wins
             if better:
                 counters.best_rms_e1 = rms
             return better
         key = self.score(policy, logger, step)
-        better = key < tuple(counters.best_validation or (float("inf"),) * 2)
+        better = key < tuple(counters.best_validation or (float("inf"),) * len(key))
         if better:
             counters.best_validation = list(key)
         return better

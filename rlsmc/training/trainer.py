@@ -213,7 +213,7 @@ class Trainer:
     def evaluate(self, out_dir: Path | None = None, log: bool = True) -> dict:
         """The policy from every eval start (rlsmc/training/periodic_eval.py); notes the first
         episode reaching trainer.threshold_rms_e1 and keeps the best actor: by RMS e1 from the
-        training start, or with trainer.selection_suite by that suite's (median, p90) RMS e1."""
+        training start, or with trainer.selection_suite by that suite's trainer.selection_key."""
         c = self.counters
         logger = self.logger if log else None
         results = evaluate_policy(
