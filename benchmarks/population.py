@@ -3,10 +3,14 @@ side by side in one process, and which population network is fastest here.
 
     python -m benchmarks.population [--episodes 4] [--out docs/bench]
 
+    python -m benchmarks.population --only-evaluation   # the evaluation keys alone
+
 Keys merged into <out>/results.json: population_speedup_64 and population_speedup_512 (agent
 env samples per second of wall time, a 5-agent population / 5 sequential single runs of the
 same seeds and budget, 64 and 512 wide), population_equivalence_max_abs (the largest weight
-difference between any agent and its single run, after the equivalence budget), and
+difference between any agent and its single run, after the equivalence budget),
+population_eval_speedup (one periodic evaluation of +exp=robust's 5 agents: each rolling out
+alone / the batched rollout of all agents × cases, CPU time per evaluation, paired), and
 population (details: per-run times, CPU-time ratios, the network methods, machine, versions and
 the load before and after).
 """
@@ -26,9 +30,10 @@ from tensordict.nn import EnsembleModule, TensorDictModule
 from torch.func import functional_call, stack_module_state
 
 from benchmarks.record import DEFAULT_OUT, machine, versions_used, write_result
-from benchmarks.timing import interleaved, summary
+from benchmarks.timing import interleaved, ratio, summary
 from rlsmc.agent.ensemble import agent_state, stack_networks
 from rlsmc.agent.networks import TwoBranchCritic
+from rlsmc.reporting.plots import closed_loop_figure
 from rlsmc.training.population import PopulationTrainer
 from rlsmc.training.trainer import Trainer
 
@@ -153,16 +158,62 @@ def network_methods(width: int, batch: int = 70, repeats: int = 5, calls: int = 
     return {name: summary(s["cpu_s"]) for name, s in samples.items()}
 
 
+def evaluation(tmp: Path, repeats: int = 3) -> dict:
+    """One periodic evaluation of a 5-agent +exp=robust population (eval starts and the
+    validation suite, logger off): every agent rolling out alone (Trainer.evaluate, as before
+    the batched evaluation) against the one batched rollout of all agents × cases and each
+    agent's metrics and selection from its slice (PopulationTrainer's periodic evaluation).
+    Also the closed-loop figure drawn at each evaluation, with and without tight_layout."""
+    import matplotlib.pyplot as plt
+
+    over = ["+exp=robust", f"trainer.population={K}", "logger.enabled=false"]
+    pop = PopulationTrainer(_compose([*over, "trainer.progress=false"], tmp / "eval"))
+    agents = pop.agents
+
+    def alone():
+        for a in agents:
+            Trainer.evaluate(a)
+
+    def batched():
+        for a, rollouts in zip(agents, pop.evaluation(), strict=True):
+            a.evaluate(rollouts=rollouts)
+
+    samples = interleaved({"alone": alone, "batched": batched}, repeats, 1, warmup=1)
+    traj = agents[0].nominal_trajs["train_start"]
+
+    def figure(tight: bool):
+        fig = closed_loop_figure(traj, traj, "train_start")
+        if tight:
+            fig.tight_layout()
+        plt.close(fig)
+
+    figs = interleaved(
+        {"fixed_margins": lambda: figure(False), "tight_layout": lambda: figure(True)}, 5, 2
+    )
+    return {
+        "agents": K,
+        "copies_per_rollout": K * pop.evaluation.C,
+        "cases_per_agent": pop.evaluation.C,
+        "cpu_s_per_evaluation": {n: summary(v["cpu_s"]) for n, v in samples.items()},
+        "wall_s_per_evaluation": {n: summary(v["wall_s"]) for n, v in samples.items()},
+        "speedup_cpu": ratio(samples, "alone", "batched"),
+        "closed_loop_figure_cpu_s": {n: summary(v["cpu_s"]) for n, v in figs.items()},
+    }
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.population")
     parser.add_argument("--episodes", type=int, default=4, help="per run (horizon 70)")
     parser.add_argument("--equivalence-episodes", type=int, default=2)
     parser.add_argument("--widths", type=int, nargs="+", default=[64, 512], choices=[64, 512])
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
+    parser.add_argument("--only-evaluation", action="store_true", help="population_eval_* only")
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     load = os.getloadavg()
     t0 = time.perf_counter()
+    if args.only_evaluation:
+        return _write_evaluation(args.out, load, t0)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         methods = {w: network_methods(w) for w in (64, 512)}
@@ -192,6 +243,24 @@ def main(argv: list[str] | None = None) -> None:
         },
     }
     write_result(args.out, "results.json", results)
+    _write_evaluation(args.out, load, t0)
+
+
+def _write_evaluation(out: Path, load, t0: float) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        details = evaluation(Path(tmp))
+    details |= {"machine": machine(load), "versions": versions_used()}
+    details["bench_wall_s"] = time.perf_counter() - t0
+    write_result(out, "population_eval.json", details)
+    results_path = out / "results.json"
+    results = json.loads(results_path.read_text()) if results_path.is_file() else {}
+    results["population_eval_speedup"] = details["speedup_cpu"]["median"]
+    results["population_eval"] = {
+        "details": "docs/bench/population_eval.json",
+        "cpu_s_per_evaluation": details["cpu_s_per_evaluation"],
+        "machine": details["machine"],
+    }
+    write_result(out, "results.json", results)
     print(json.dumps({k: results[k] for k in results if k.startswith("population_")}, indent=1))
 
 

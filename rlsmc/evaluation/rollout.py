@@ -66,7 +66,7 @@ def rollout(
     horizon: int,
     features: Sequence[str],
     q: Sequence[float],
-    q_u: float,
+    q_u: float | Tensor,
     divergence_bound: float = 1e3,
     stacked: NormalFormPlant | None = None,
     reference: Reference | None = None,
@@ -79,6 +79,7 @@ def rollout(
     held at its (finite, clamped) state from then on and `diverged` [B, N+1] says since when.
     `stacked` (per-copy truths, CoupledPlants.with_truths) and `reference` (per-copy reference)
     make every copy its own case (rlsmc/evaluation/suite_eval.py); None: the configured ones.
+    `q_u` may be [B], per copy (a population's agents: rlsmc/training/population_eval.py).
     """
     X = torch.stack([x0, xhat0], dim=-2).to(plants.dtype)
     B = X.shape[0]

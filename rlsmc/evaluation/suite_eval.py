@@ -98,6 +98,11 @@ class SuiteEvaluator:
     def __call__(self, policy: Policy, controller: str) -> dict:
         """The suite's report for `policy` on the loop's law (`controller` names it)."""
         traj = rollout_suite(self.loop, policy, self.batch, self.horizon, self.env_cfg)
+        return self.report(traj, controller)
+
+    def report(self, traj: dict[str, Tensor], controller: str) -> dict:
+        """The suite's report from a rollout of its cases in order (copy i: case i), whoever
+        rolled it out (a population rolls all its agents' at once)."""
         return suite_report(self, case_metrics(self.loop, traj, self.tol), controller)
 
 

@@ -19,6 +19,9 @@ def closed_loop_figure(learned: dict[str, Tensor], nominal: dict[str, Tensor], t
     nt = {k: v[0].numpy() for k, v in nominal.items()}
     t, n = lt["t"], lt["x"].shape[-1]
     fig, axes = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
+    # fixed margins: tight_layout measured every text box and cost half of the figure's time
+    # (it is drawn at every evaluation of every agent)
+    fig.subplots_adjust(left=0.09, right=0.98, bottom=0.06, top=0.965, hspace=0.22)
     ax = axes[0]
     for i in range(n):
         ax.plot(t, lt["x"][:, i], label=f"$x_{i + 1}$")
@@ -40,7 +43,6 @@ def closed_loop_figure(learned: dict[str, Tensor], nominal: dict[str, Tensor], t
     ax.set_title("error system")
     ax.set_xlabel("t [s]")
     ax.legend(loc="upper right", fontsize=8, ncol=2)
-    fig.tight_layout()
     return fig
 
 

@@ -33,7 +33,7 @@ class EpisodeRules:
     """What a sample pays and what ends an episode (the `env` node's reward and limits)."""
 
     q: Tensor  # [n] weights of e_i²
-    q_u: float
+    q_u: float | Tensor  # a float, or [B] per copy (a population's agents)
     horizon: int  # samples per episode (truncation)
     bound: float | None  # None: no early termination on the reward
     bound_on: str  # step | return
@@ -43,7 +43,7 @@ class EpisodeRules:
     def make(
         cls,
         q: Sequence[float],
-        q_u: float,
+        q_u: float | Tensor,
         horizon: int,
         bound: float | None,
         bound_on: str,
@@ -52,7 +52,7 @@ class EpisodeRules:
     ) -> EpisodeRules:
         return cls(
             torch.tensor(list(q), dtype=dtype),
-            float(q_u),
+            q_u.to(dtype) if isinstance(q_u, Tensor) else float(q_u),
             int(horizon),
             None if bound is None else float(bound),
             bound_on,

@@ -42,11 +42,15 @@ def evaluate_policy(
     logger: Logger | None,
     step: int,
     out: Path | None = None,
+    trajs: dict[str, dict[str, torch.Tensor]] | None = None,
 ) -> dict[str, dict]:
     """{start: metrics} of `policy` rolled out from every start (eval.horizon samples); logged
     against env step `step` (scalars, and the closed loop beside the nominal trajectory
-    `nominal[start]`) unless `logger` is None; written to out/eval_<start>/ if `out` is given."""
-    trajs = rollout_starts(loop, policy, starts, cfg.eval.xhat0, int(cfg.eval.horizon), cfg.env)
+    `nominal[start]`) unless `logger` is None; written to out/eval_<start>/ if `out` is given.
+    `trajs`: that rollout already made ({start: single-copy trajectory}, a population's)."""
+    if trajs is None:
+        horizon = int(cfg.eval.horizon)
+        trajs = rollout_starts(loop, policy, starts, cfg.eval.xhat0, horizon, cfg.env)
     tol = make_tolerances(cfg.eval)
     results = {}
     for name, traj in trajs.items():

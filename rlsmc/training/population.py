@@ -8,7 +8,8 @@ per-agent replay (own rows, own sampling generator), per-agent OU noise (the gen
 single run's loop would draw from), one batched update of the K losses summed with per-agent
 Adam, clipping and soft target updates (rlsmc/agent/population_update.py). Episode ends,
 evaluations, best-policy selection, divergence and the final exports are each agent's own,
-through its AgentRun, with its weights copied in from the population first.
+through its AgentRun, with its weights copied in from the population first; the periodic
+evaluations' rollouts are one batched rollout of all agents (rlsmc/training/population_eval.py).
 
 A checkpoint (population.pt in the run dir) holds the population's whole state; trainer.resume
 =<run dir> continues it exactly.
@@ -18,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import torch
@@ -42,14 +44,23 @@ from rlsmc.training.population_checkpoint import (
     save_population,
 )
 from rlsmc.training.population_config import agent_configs, write_agent_dir
+from rlsmc.training.population_eval import PopulationEvaluation, Rollouts
 from rlsmc.training.trainer import Trainer
 
 
 class AgentRun(Trainer):
-    """One agent of a population: a Trainer whose checkpoint is the population's."""
+    """One agent of a population: a Trainer whose checkpoint is the population's, and whose
+    periodic evaluations take their rollouts from the population's batched one (`prefetch`)."""
+
+    prefetch: Callable[[], Rollouts] | None = None
 
     def checkpoint(self) -> None:
         pass  # the population's checkpoint holds this agent (population.pt in the run dir)
+
+    def evaluate(self, out_dir=None, log: bool = True, rollouts: Rollouts | None = None) -> dict:
+        if rollouts is None and self.prefetch is not None:
+            rollouts = self.prefetch()
+        return super().evaluate(out_dir, log, rollouts)
 
 
 class PopulationTrainer:
@@ -73,6 +84,7 @@ class PopulationTrainer:
         self.K, self.B = K, int(cfg.env.batch_size)
         self.actor = stack_networks([a.agent.actor.module for a in self.agents])
         self.critic = stack_networks([a.agent.critic.module for a in self.agents])
+        self.evaluation = PopulationEvaluation(self.agents, self.actor, self.device)
         per = [a.cfg for a in self.agents]
         self.updater = PopulationUpdater(
             self.actor,
@@ -213,15 +225,24 @@ class PopulationTrainer:
         done = step_td["next", "done"].reshape(K, B)
         due = False
         every = int(self.cfg.trainer.checkpoint_every)
+        batched: list[Rollouts] = []  # the weights hold still here: one rollout serves them all
+
+        def rollouts(k: int) -> Rollouts:
+            if not batched:
+                batched.extend(self.evaluation())
+            return batched[k]
+
         for k in (k for k in range(K) if active[k] and bool(done[k].any())):
             a, agent_td = self.agents[k], step_td.reshape(K, B)[k]
             self.sync(k)
+            a.prefetch = lambda k=k: rollouts(k)
             for copy in done[k].nonzero().reshape(-1).tolist():
                 a.end_episode(agent_td, copy, self._stored[k])
                 if a.finished():
                     break
                 a.evaluate_periodically()  # its time counts in the shared times["eval"]
                 due |= bool(every) and a.counters.episodes % every == 0
+            a.prefetch = None
         if due:
             self.checkpoint()
 

@@ -56,26 +56,31 @@ class Selection:
         horizon = int(self.cfg.eval.horizon)
         return SuiteEvaluator(suite, self.loop, self.loop, horizon, self.cfg.env, tol, threshold)
 
-    def score(self, policy: Callable, logger, step: int) -> tuple[float, ...]:
+    def score(self, policy: Callable, logger, step: int, traj=None) -> tuple[float, ...]:
         """The selection suite's trainer.selection_key of `policy` (lower is better), logged as
-        eval/<suite>/… against env step `step` unless `logger` is None."""
-        report = self.reports[self.evaluator.name] = self.evaluator(policy, "policy")
+        eval/<suite>/… against env step `step` unless `logger` is None. `traj`: the rollout of
+        the suite's cases by `policy` already made (a population's), else rolled out here."""
+        ev = self.evaluator
+        report = ev(policy, "policy") if traj is None else ev.report(traj, "policy")
+        self.reports[ev.name] = report
         overall = report["aggregates"]["overall"]
         if logger is not None:
             name = self.evaluator.name
             logger.scalars({f"eval/{name}/{k}": overall[k] for k in SCALARS}, step)
         return selection_key(overall, self.key_names)
 
-    def improved(self, rms: float, counters, policy: Callable, logger, step: int) -> bool:
+    def improved(
+        self, rms: float, counters, policy: Callable, logger, step: int, traj=None
+    ) -> bool:
         """Whether the policy just evaluated beats the best so far, noting its score in
         `counters`: by RMS e1 from the training start `rms`, or with a selection suite by that
-        suite's trainer.selection_key (scored and logged here)."""
+        suite's trainer.selection_key (scored and logged here; `traj` as in `score`)."""
         if self.suite is None:
             better = rms < counters.best_rms_e1  # NaN never wins
             if better:
                 counters.best_rms_e1 = rms
             return better
-        key = self.score(policy, logger, step)
+        key = self.score(policy, logger, step, traj)
         better = key < tuple(counters.best_validation or (float("inf"),) * len(key))
         if better:
             counters.best_validation = list(key)

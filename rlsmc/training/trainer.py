@@ -210,11 +210,16 @@ class Trainer:
         """The deterministic actor, CPU tensors in and out."""
         return self.agent.actor.module(obs.to(self.device)).reshape(-1).cpu()
 
-    def evaluate(self, out_dir: Path | None = None, log: bool = True) -> dict:
+    def evaluate(
+        self, out_dir: Path | None = None, log: bool = True, rollouts: tuple | None = None
+    ) -> dict:
         """The policy from every eval start (rlsmc/training/periodic_eval.py); notes the first
         episode reaching trainer.threshold_rms_e1 and keeps the best actor: by RMS e1 from the
-        training start, or with trainer.selection_suite by that suite's trainer.selection_key."""
+        training start, or with trainer.selection_suite by that suite's trainer.selection_key.
+        `rollouts`: (start trajectories, selection-suite trajectory or None) of this policy
+        already rolled out (a population's batched evaluation), else rolled out here."""
         c = self.counters
+        starts_trajs, suite_traj = rollouts if rollouts is not None else (None, None)
         logger = self.logger if log else None
         results = evaluate_policy(
             self.cfg,
@@ -225,11 +230,12 @@ class Trainer:
             logger,
             c.env_steps,
             out=out_dir,
+            trajs=starts_trajs,
         )
         rms = results["train_start"]["rms_e"][0]
         if c.episodes_to_threshold is None and rms <= float(self.cfg.trainer.threshold_rms_e1):
             c.episodes_to_threshold = c.episodes
-        if self.selection.improved(rms, c, self.policy, logger, c.env_steps):
+        if self.selection.improved(rms, c, self.policy, logger, c.env_steps, suite_traj):
             c.best_episode = c.episodes
             weights = self.agent.actor.module.state_dict()
             self.best["actor"] = {k: v.detach().clone() for k, v in weights.items()}

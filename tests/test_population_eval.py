@@ -1,0 +1,99 @@
+"""A population's periodic evaluation is one batched rollout of all agents × (eval starts +
+selection-suite cases): each agent's slice equals its own two rollouts (independently computed
+here with its single-run modules), and a population trained with it keeps the same policies,
+metrics and logged aggregates as one whose agents roll out alone."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import torch
+
+import rlsmc.evaluation.rollout as rollout_module
+import rlsmc.evaluation.suite_eval as suite_eval
+import rlsmc.training.population_eval as population_eval
+from rlsmc.evaluation.rollout import rollout_starts
+from rlsmc.evaluation.suite_eval import rollout_suite
+from rlsmc.training.population import AgentRun, PopulationTrainer
+from rlsmc.training.trainer import Trainer
+
+from .conftest import compose_config
+
+OVER = [
+    "+exp=smoke",
+    "trainer.population=2",
+    "trainer.progress=false",
+    "trainer.checkpoint_every=0",
+    "trainer.eval_every=1",
+    "trainer.keep=best",
+    "trainer.selection_suite=validation",
+    "+trainer.population_values.env.q_u=[0.0,0.3]",  # the rewards charge each agent's own
+    "+eval.starts.side=[1.5,-0.5]",
+]
+
+
+def _close(got: dict, want: dict) -> None:
+    assert set(got) == set(want)
+    for key, w in want.items():
+        g = got[key]
+        assert g.shape == w.shape, key
+        if g.dtype == torch.bool:
+            assert torch.equal(g, w), key
+        else:  # the stacked actor's batched matmuls round differently from one network's
+            torch.testing.assert_close(g, w, rtol=1e-5, atol=1e-6, msg=key)
+
+
+def test_each_agents_slice_is_its_own_rollouts(tmp_path):
+    pop = PopulationTrainer(compose_config("train", [*OVER, "trainer.episodes=3"], tmp_path))
+    pop.run()  # trained weights, different per agent
+    batched = pop.evaluation()
+    assert pop.evaluation.C == 3 + len(pop.agents[0].selection.suite.cases)
+    for k, a in enumerate(pop.agents):
+        pop.sync(k)
+        starts, suite = batched[k]
+        horizon = int(a.cfg.eval.horizon)
+        want = rollout_starts(a.loop, a.policy, a.eval_starts, None, horizon, a.cfg.env)
+        assert list(starts) == ["train_start", "generalisation", "side"]
+        for name in want:
+            _close(starts[name], want[name])
+        batch = a.selection.evaluator.batch
+        _close(suite, rollout_suite(a.loop, a.policy, batch, horizon, a.cfg.env))
+    # the agents differ (weights and q_u): a slice mix-up would not pass
+    assert not torch.allclose(batched[0][0]["side"]["reward"], batched[1][0]["side"]["reward"])
+
+
+def _run(out, batched: bool, monkeypatch) -> tuple[list[dict], int]:
+    calls = []
+    rollout = rollout_module.rollout
+
+    def counting(*args, **kwargs):
+        calls.append(args[2].shape[0])
+        return rollout(*args, **kwargs)
+
+    with monkeypatch.context() as m:
+        for where in (rollout_module, suite_eval, population_eval):
+            m.setattr(where, "rollout", counting)
+        if not batched:  # every agent rolls out alone, as its single run
+            m.setattr(AgentRun, "evaluate", Trainer.evaluate)
+        cfg = compose_config("train", [*OVER, "trainer.episodes=4"], out)
+        PopulationTrainer(cfg).run()
+    agents = [json.loads((out / f"agent_{k}" / "metrics.json").read_text()) for k in range(2)]
+    return agents, len(calls)
+
+
+def test_a_population_with_batched_evaluation_keeps_what_alone_it_would(tmp_path, monkeypatch):
+    together, n_together = _run(tmp_path / "together", True, monkeypatch)
+    alone, n_alone = _run(tmp_path / "alone", False, monkeypatch)
+    for t, a in zip(together, alone, strict=True):
+        assert t["episode_returns"] == a["episode_returns"]  # evaluation leaves training alone
+        assert t["policy_episode"] == a["policy_episode"]
+        assert t["episodes_to_threshold"] == a["episodes_to_threshold"]
+        for start in ("train_start", "generalisation", "side"):
+            assert t["final"][start]["rms_e"] == pytest.approx(a["final"][start]["rms_e"], rel=1e-5)
+        got = t["final"]["suites"]["validation"]["overall"]
+        want = a["final"]["suites"]["validation"]["overall"]
+        assert got == pytest.approx(want, rel=1e-5)
+    # periodic evaluations after episodes 1..3 of each agent: 3 batched rollouts instead of
+    # 3 × 2 agents × 2 (starts, suite); the rest (nominal trajectories, final) is the same
+    assert n_alone - n_together == 3 * 2 * 2 - 3
