@@ -34,6 +34,7 @@ from benchmarks.timing import interleaved, ratio, summary
 from rlsmc.agent.ensemble import agent_state, stack_networks
 from rlsmc.agent.networks import TwoBranchCritic
 from rlsmc.reporting.plots import closed_loop_figure
+from rlsmc.sim.physics import make_loop, make_physics
 from rlsmc.training.population import PopulationTrainer
 from rlsmc.training.trainer import Trainer
 
@@ -162,7 +163,8 @@ def evaluation(tmp: Path, repeats: int = 3) -> dict:
     """One periodic evaluation of a 5-agent +exp=robust population (eval starts and the
     validation suite, logger off): every agent rolling out alone (Trainer.evaluate, as before
     the batched evaluation) against the one batched rollout of all agents × cases and each
-    agent's metrics and selection from its slice (PopulationTrainer's periodic evaluation).
+    agent's metrics and selection from its slice (PopulationTrainer's periodic evaluation),
+    eager and with eval.compile (its first evaluation, which compiles, timed apart).
     Also the closed-loop figure drawn at each evaluation, with and without tight_layout."""
     import matplotlib.pyplot as plt
 
@@ -174,11 +176,22 @@ def evaluation(tmp: Path, repeats: int = 3) -> dict:
         for a in agents:
             Trainer.evaluate(a)
 
-    def batched():
+    eager_loop = pop.evaluation.loop
+    compiled_loop = make_loop(pop.cfg, make_physics(pop.cfg), compile=True)  # eval.compile
+
+    def batched(loop=eager_loop):
+        pop.evaluation.loop = loop
         for a, rollouts in zip(agents, pop.evaluation(), strict=True):
             a.evaluate(rollouts=rollouts)
+        pop.evaluation.loop = eager_loop
 
-    samples = interleaved({"alone": alone, "batched": batched}, repeats, 1, warmup=1)
+    _, compile_wall, compile_cpu = _clocked(lambda: batched(compiled_loop))  # compiles once
+    variants = {
+        "alone": alone,
+        "batched": batched,
+        "batched_compiled": lambda: batched(compiled_loop),
+    }
+    samples = interleaved(variants, repeats, 1, warmup=1)
     traj = agents[0].nominal_trajs["train_start"]
 
     def figure(tight: bool):
@@ -197,6 +210,8 @@ def evaluation(tmp: Path, repeats: int = 3) -> dict:
         "cpu_s_per_evaluation": {n: summary(v["cpu_s"]) for n, v in samples.items()},
         "wall_s_per_evaluation": {n: summary(v["wall_s"]) for n, v in samples.items()},
         "speedup_cpu": ratio(samples, "alone", "batched"),
+        "compiled_speedup_cpu": ratio(samples, "batched", "batched_compiled"),
+        "compile_first_evaluation_s": {"wall": compile_wall, "cpu": compile_cpu},
         "closed_loop_figure_cpu_s": {n: summary(v["cpu_s"]) for n, v in figs.items()},
     }
 

@@ -29,6 +29,10 @@ eval:
   horizon: ${env.horizon}
   settle_delta: 0.05   # settling time: first t after which |e1| (and |x1 − y|) stays <= this
   reach_band: 0.05     # reaching time: first t with |σ| <= this, σ = Σ a_i e_i
+  # true: a population's periodic evaluation (one batched rollout of all agents × cases) runs
+  # its samples torch.compile'd as env.compile does (compiled once: pays off only over many
+  # evaluations, docs/sweeps.md); single runs and final evaluations stay eager.
+  compile: false
   # Named starts of the final evaluation written by training (metrics.json: final.<name>).
   starts:
     train_start: ${env.x0}

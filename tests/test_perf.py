@@ -167,7 +167,9 @@ def test_gym_wrapper_is_the_torchrl_env():
             break
 
 
-@pytest.mark.parametrize("key", ["optim.fused", "optim.bf16_autocast", "env.compile"])
+@pytest.mark.parametrize(
+    "key", ["optim.fused", "optim.bf16_autocast", "env.compile", "eval.compile"]
+)
 def test_new_switches_are_typed(key):
     from rlsmc.runtime.errors import ConfigError
 

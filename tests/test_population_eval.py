@@ -1,7 +1,8 @@
 """A population's periodic evaluation is one batched rollout of all agents × (eval starts +
 selection-suite cases): each agent's slice equals its own two rollouts (independently computed
-here with its single-run modules), and a population trained with it keeps the same policies,
-metrics and logged aggregates as one whose agents roll out alone."""
+here with its single-run modules), a population trained with it keeps the same policies,
+metrics and logged aggregates as one whose agents roll out alone, and with eval.compile the
+compiled rollout gives the eager one."""
 
 from __future__ import annotations
 
@@ -97,3 +98,18 @@ def test_a_population_with_batched_evaluation_keeps_what_alone_it_would(tmp_path
     # periodic evaluations after episodes 1..3 of each agent: 3 batched rollouts instead of
     # 3 × 2 agents × 2 (starts, suite); the rest (nominal trajectories, final) is the same
     assert n_alone - n_together == 3 * 2 * 2 - 3
+
+
+def test_eval_compile_gives_the_eager_rollouts(tmp_path):
+    """eval.compile=true: the batched rollout's samples torch.compile'd (with the suite's
+    per-copy references and truths) give the eager trajectories to 1e-12."""
+    cfg = compose_config("train", [*OVER, "trainer.episodes=1", "eval.compile=true"], tmp_path)
+    pop = PopulationTrainer(cfg)
+    assert pop.evaluation.loop is not pop.agents[0].loop
+    compiled = pop.evaluation()
+    pop.evaluation.loop = pop.agents[0].loop  # the agents' own (eager) loop
+    eager = pop.evaluation()
+    for (cs, csuite), (es, esuite) in zip(compiled, eager, strict=True):
+        for got, want in [*zip(cs.values(), es.values(), strict=True), (csuite, esuite)]:
+            for key in want:
+                torch.testing.assert_close(got[key], want[key], rtol=1e-12, atol=1e-12)

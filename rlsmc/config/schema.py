@@ -56,6 +56,7 @@ class EvalConfig:
     starts: dict[str, list[float]]
     settle_delta: float = key(gt(0))
     reach_band: float = key(gt(0))
+    compile: bool = key(only=TRAIN, default=False)  # a population's batched periodic rollout
 
 
 @node

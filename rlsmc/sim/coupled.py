@@ -122,11 +122,12 @@ class CoupledPlants:
         `plants` replaces the stacked (truth, model) pair, e.g. with per-copy randomised truth
         parameters of shape [B, 2] (rlsmc/training/env.py); the laws keep the configured model,
         the oracle law takes the copies' truths. `reference` replaces the reference of û on
-        both plants (and of the laws built on it): per copy, fields [B]; it runs eager.
+        both plants (and of the laws built on it): per copy, fields [B] (compiled too: one graph
+        per reference class mix and batch size, not per drawn object).
         The original plant receives sat(u) + d(t), held over the substep like u, and its x_n'
         gains Δf + δg·G·(sat(u) + d) (rlsmc/dynamics/uncertainty.py)."""
-        if self._advance is not None and reference is None:
-            return self._advance(t, X, u1, z, plants)
+        if self._advance is not None:
+            return self._advance(t, X, u1, z, plants, reference)
         return self._advance_eager(t, X, u1, z, plants, reference)
 
     def _advance_eager(

@@ -22,6 +22,7 @@ from rlsmc.dynamics.reference import batch_references
 from rlsmc.evaluation.rollout import rollout
 from rlsmc.evaluation.suite_eval import SuiteEvaluator
 from rlsmc.sim.coupled import CoupledPlants
+from rlsmc.sim.physics import make_loop, make_physics
 
 Rollouts = tuple[dict[str, dict[str, Tensor]], dict[str, Tensor] | None]
 
@@ -32,9 +33,13 @@ class PopulationEvaluation:
 
     def __init__(self, agents: Sequence, actor: nn.Module, device: torch.device) -> None:
         first = agents[0]
-        self.loop: CoupledPlants = first.loop
-        self.actor, self.device, self.K = actor, device, len(agents)
         cfg = first.cfg
+        # eval.compile: the same plants and laws with the sample compiled (rlsmc/sim/coupled.py)
+        compiled = bool(cfg.eval.get("compile", False))
+        self.loop: CoupledPlants = (
+            make_loop(cfg, make_physics(cfg), compile=True) if compiled else first.loop
+        )
+        self.actor, self.device, self.K = actor, device, len(agents)
         self.horizon, self.env_cfg = int(cfg.eval.horizon), cfg.env
         self.starts = list(first.eval_starts)
         x0 = [list(map(float, v)) for v in first.eval_starts.values()]
