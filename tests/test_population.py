@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 import pytest
+import torch
 
 from rlsmc.agent.ensemble import agent_state
 from rlsmc.training.population import PopulationTrainer
@@ -205,3 +206,22 @@ def test_the_population_ablation_is_ablate_qus_grid(tmp_path):
     assert grid == sorted((q, s) for q in (0, 0.01, 0.1, 1) for s in (0, 1, 2))
     assert {a.trainer.population for a in agents} == {1}
     assert agents[4].paths.output_dir == str(tmp_path / "agent_4")
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs CUDA (the device tool's GPU)")
+def test_a_population_on_cuda_matches_its_cpu_run(tmp_path):
+    """device=cuda: the same population as on the CPU (replay indices and OU noise are drawn
+    on CPU generators, networks initialised on the CPU), to GPU float rounding."""
+    pops, metrics = {}, {}
+    for device in ("cpu", "cuda"):
+        over = [*SHORT, "trainer.population=2", f"device={device}"]
+        pops[device] = PopulationTrainer(compose_config("train", over, tmp_path / device))
+        metrics[device] = pops[device].run()["agents"]
+    for k, (cpu, gpu) in enumerate(zip(metrics["cpu"], metrics["cuda"], strict=True)):
+        assert gpu["updates"] == cpu["updates"] >= 50
+        assert gpu["episode_returns"] == pytest.approx(cpu["episode_returns"], rel=1e-3, abs=1e-4)
+        for stacked in ("actor", "critic"):
+            want = agent_state(getattr(pops["cpu"], stacked), k)
+            got = agent_state(getattr(pops["cuda"], stacked), k)
+            assert max(float((got[n].cpu() - want[n]).abs().max()) for n in want) <= 1e-3
+        assert (tmp_path / "cuda" / f"agent_{k}" / "policy.pt").is_file()
