@@ -77,7 +77,9 @@ def _run(out, batched: bool, monkeypatch) -> tuple[list[dict], int]:
             m.setattr(where, "rollout", counting)
         if not batched:  # every agent rolls out alone, as its single run
             m.setattr(AgentRun, "evaluate", Trainer.evaluate)
-        cfg = compose_config("train", [*OVER, "trainer.episodes=4"], out)
+            m.setattr(PopulationTrainer, "final_evaluations", lambda self: [None] * self.K)
+        over = [*OVER, "trainer.episodes=4", "trainer.report_suites=[test]"]
+        cfg = compose_config("train", over, out)
         PopulationTrainer(cfg).run()
     agents = [json.loads((out / f"agent_{k}" / "metrics.json").read_text()) for k in range(2)]
     return agents, len(calls)
@@ -92,12 +94,25 @@ def test_a_population_with_batched_evaluation_keeps_what_alone_it_would(tmp_path
         assert t["episodes_to_threshold"] == a["episodes_to_threshold"]
         for start in ("train_start", "generalisation", "side"):
             assert t["final"][start]["rms_e"] == pytest.approx(a["final"][start]["rms_e"], rel=1e-5)
-        got = t["final"]["suites"]["validation"]["overall"]
-        want = a["final"]["suites"]["validation"]["overall"]
-        assert got == pytest.approx(want, rel=1e-5)
+        for suite in ("validation", "test"):
+            got, want = t["final"]["suites"][suite], a["final"]["suites"][suite]
+            assert got.keys() == want.keys()
+            for group in want:
+                assert got[group] == pytest.approx(want[group], rel=1e-5), (suite, group)
+    for k in range(2):  # every case of the kept policy's test report
+        got, want = (
+            json.loads((tmp_path / run / f"agent_{k}" / "suite_test.json").read_text())
+            for run in ("together", "alone")
+        )
+        rms = [[c["metrics"]["rms_e"][0] for c in r["cases"]] for r in (got, want)]
+        assert rms[0] == pytest.approx(rms[1], rel=1e-5)
+        assert [c["nominal_rms_e1"] for c in got["cases"]] == [
+            c["nominal_rms_e1"] for c in want["cases"]
+        ]
     # periodic evaluations after episodes 1..3 of each agent: 3 batched rollouts instead of
-    # 3 × 2 agents × 2 (starts, suite); the rest (nominal trajectories, final) is the same
-    assert n_alone - n_together == 3 * 2 * 2 - 3
+    # 3 × 2 agents × 2 (starts, suite); at the end 4 (last, kept, test suite, its nominal law)
+    # instead of 2 agents × 6 (last and kept: starts and suite; test: nominal and policy)
+    assert n_alone - n_together == (3 * 2 * 2 - 3) + (2 * 6 - 4)
 
 
 def test_eval_compile_gives_the_eager_rollouts(tmp_path):

@@ -20,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Callable
+from copy import deepcopy
 from pathlib import Path
 
 import torch
@@ -44,8 +45,8 @@ from rlsmc.training.population_checkpoint import (
     save_population,
 )
 from rlsmc.training.population_config import agent_configs, write_agent_dir
-from rlsmc.training.population_eval import PopulationEvaluation, Rollouts
-from rlsmc.training.trainer import Trainer
+from rlsmc.training.population_eval import PopulationEvaluation, Rollouts, nominal_rollouts
+from rlsmc.training.trainer import FinalRollouts, Trainer
 
 
 class AgentRun(Trainer):
@@ -72,13 +73,14 @@ class PopulationTrainer:
         self.out = Path(cfg.trainer.resume) if resume is not None else Path(cfg.paths.output_dir)
         self.device = torch.device(cfg.device)
         configs = agent_configs(cfg, self.out)
+        nominal = nominal_rollouts(cfg, configs)  # every agent's, one rollout
         self.agents: list[AgentRun] = []
         noise_states = []
         for k, acfg in enumerate(configs):
             if resume is None:
                 write_agent_dir(self.out, cfg, acfg, k)
             at = resume["agents"][k]["counters"]["env_steps"] if resume is not None else None
-            self.agents.append(AgentRun(acfg, resumed_at=at))
+            self.agents.append(AgentRun(acfg, resumed_at=at, nominal_trajs=nominal[k]))
             # where the single run's loop would start drawing its OU noise
             noise_states.append(torch.get_rng_state())
         self.K, self.B = K, int(cfg.env.batch_size)
@@ -159,11 +161,12 @@ class PopulationTrainer:
             self.end_episodes(step_td, active)
         loop_s = {"wall": time.perf_counter() - t0, "cpu": time.process_time() - t_cpu}
         metrics = []
+        finals = self.final_evaluations()
         for k, a in enumerate(self.agents):
             self.sync(k)
             a.progress.close()
             a.divergence.close(a.counters.diverged_episodes)
-            metrics.append(a.finish(loop_s))
+            metrics.append(a.finish(loop_s, finals[k]))
         if self.cfg.trainer.checkpoint_every:
             self.checkpoint()
         summary = {**self.summary(), "loop_time_s": loop_s, "time_split_s": self.times}
@@ -245,6 +248,33 @@ class PopulationTrainer:
             a.prefetch = None
         if due:
             self.checkpoint()
+
+    def final_evaluations(self) -> list[FinalRollouts]:
+        """Every agent's final evaluations with their rollouts made at once (Trainer.finish):
+        its last policy's (the population's current weights: evaluated here, since it may
+        become the best), then its kept policy's (trainer.keep=best: the best evaluated actor,
+        when there is one) and the report suites' on the kept policy."""
+        K, first = self.K, self.agents[0]
+        last = []
+        for k, (a, rollouts) in enumerate(zip(self.agents, self.evaluation(), strict=True)):
+            self.sync(k)
+            last.append(a.evaluate_last(rollouts))
+        has_best = [a.keep_best and "actor" in a.best for a in self.agents]
+        kept_modules = []
+        for k, a in enumerate(self.agents):
+            module = deepcopy(a.agent.actor.module)
+            module.load_state_dict(a.best["actor"] if has_best[k] else agent_state(self.actor, k))
+            kept_modules.append(module)
+        kept_actor = stack_networks(kept_modules)
+        kept = self.evaluation(kept_actor) if any(has_best) else [None] * K
+        suites = first.selection.reported
+        reports = self.evaluation.report_suites(suites, kept_actor) if suites else [None] * K
+        evaluators = first.selection.report_evaluators() if suites else None  # shared: the
+        # nominal law's results on a suite's cases do not depend on the agent
+        return [
+            FinalRollouts(last[k], kept[k] if has_best[k] else None, reports[k], evaluators)
+            for k in range(K)
+        ]
 
     # -- agents' weights, checkpoint ------------------------------------------------------------
     def sync(self, k: int) -> None:

@@ -1,101 +1,165 @@
-"""A population's periodic evaluation as ONE batched rollout: every agent's deterministic policy
-from its eval starts and over its selection suite's cases (issue 15, item 4).
+"""A population's rollouts batched over its agents (issue 15, item 4): every agent's deterministic
+policy (or the nominal law alone) on every case in ONE rollout.
 
-A single run rolls its policy out twice per evaluation (eval.starts, then the selection suite),
-and a population of K agents would do that K times: the per-sample cost of a rollout hardly
-depends on its width, so the K agents × (starts + suite cases) copies go in one rollout of the
-stacked actor. Copy (k, j) is case j of agent k: the eval starts with the run's truth and
-reference (x̂0 = eval.xhat0 or x0), then the selection suite's cases with their own, and the
-reward charges agent k's q_u. Each agent's slice is what its own two rollouts give (to float
-rounding: the stacked actor's batched matmuls; tests/test_population_eval.py), and goes through
-its own metrics, logging and selection (Trainer.evaluate's `rollouts`).
+A single run rolls out per evaluation: the nominal trajectories from eval.starts once, then at
+every periodic evaluation its policy from those starts and over the selection suite, and at the
+end the kept policy again and over the report suites. The per-sample cost of a rollout hardly
+depends on its width, so a population of K agents rolls the K agents × C cases out at once with
+the stacked actor: copy (k, j) is case j of agent k, the reward charges agent k's q_u. Each
+agent's slice is what its own rollout gives (to float rounding: the stacked actor's batched
+matmuls; tests/test_population_eval.py), and goes through its own metrics, logging and
+selection (Trainer.evaluate's `rollouts`, Selection.report's `trajs`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import torch
 from torch import Tensor, nn
 
-from rlsmc.dynamics.reference import batch_references
-from rlsmc.evaluation.rollout import rollout
-from rlsmc.evaluation.suite_eval import SuiteEvaluator
+from rlsmc.dynamics.plants import NormalFormPlant
+from rlsmc.dynamics.reference import Reference, batch_references
+from rlsmc.evaluation.rollout import rollout, zero_policy
+from rlsmc.evaluation.suites import Suite
 from rlsmc.sim.coupled import CoupledPlants
 from rlsmc.sim.physics import make_loop, make_physics
 
-Rollouts = tuple[dict[str, dict[str, Tensor]], dict[str, Tensor] | None]
+Traj = dict[str, Tensor]
+Rollouts = tuple[dict[str, Traj], Traj | None]  # (start trajectories, selection-suite trajectory)
+
+
+class AgentsCases:
+    """K agents × C cases as the tensors of one rollout. `truths`/`refs` None: the loop's own
+    (configured) truth and reference for every copy, as a single run's start rollouts use."""
+
+    def __init__(
+        self,
+        loop: CoupledPlants,
+        K: int,
+        x0: Sequence[Sequence[float]],
+        xhat0: Sequence[Sequence[float]],
+        truths: Sequence[NormalFormPlant] | None,
+        refs: Sequence[Reference] | None,
+        q_u: Sequence[float],
+    ) -> None:
+        dtype = loop.dtype
+        self.loop, self.K, self.C = loop, K, len(x0)
+        self.x0 = torch.tensor([list(map(float, v)) for v in x0] * K, dtype=dtype)
+        self.xhat0 = torch.tensor([list(map(float, v)) for v in xhat0] * K, dtype=dtype)
+        self.stacked = None if truths is None else loop.with_truths(list(truths) * K)
+        self.reference = None if refs is None else batch_references(list(refs) * K, dtype)
+        self.q_u = torch.tensor(list(q_u), dtype=dtype).repeat_interleave(self.C)
+
+    def __call__(self, policy: Callable[[Tensor], Tensor], horizon: int, env_cfg) -> list[Traj]:
+        """The rollout of `policy` on every copy ([K·C, obs] -> [K·C]); agent k's [C, …] slices."""
+        traj = rollout(
+            self.loop,
+            policy,
+            self.x0,
+            self.xhat0,
+            horizon,
+            env_cfg.features,
+            env_cfg.q,
+            self.q_u,
+            float(env_cfg.get("divergence_bound", 1e3)),
+            stacked=self.stacked,
+            reference=self.reference,
+        )
+        C = self.C
+        return [{key: v[k * C : (k + 1) * C] for key, v in traj.items()} for k in range(self.K)]
+
+
+def stacked_policy(actor: nn.Module, K: int, C: int, device: torch.device) -> Callable:
+    """The K deterministic actors of a stacked `actor`, each on its own C copies."""
+
+    def policy(obs: Tensor) -> Tensor:
+        return actor(obs.to(device).reshape(K, C, -1)).reshape(-1).cpu()
+
+    return policy
+
+
+def _starts(cfg) -> tuple[list[str], list[list[float]], list[list[float]]]:
+    names = list(cfg.eval.starts)
+    x0 = [list(map(float, cfg.eval.starts[n])) for n in names]
+    xhat0 = x0 if cfg.eval.xhat0 is None else [list(map(float, cfg.eval.xhat0))] * len(x0)
+    return names, x0, xhat0
+
+
+def _per_start(names: list[str], traj: Traj) -> dict[str, Traj]:
+    return {n: {key: v[i : i + 1] for key, v in traj.items()} for i, n in enumerate(names)}
+
+
+def nominal_rollouts(cfg, configs: Sequence) -> list[dict[str, Traj]]:
+    """Every agent's nominal trajectories from eval.starts (Trainer.nominal_trajs: the nominal
+    law alone, u1 = 0) in one rollout; `configs` the agents' configs (their q_u)."""
+    loop = make_loop(cfg, make_physics(cfg), compile=False)
+    names, x0, xhat0 = _starts(cfg)
+    q_u = [float(c.env.q_u) for c in configs]
+    cases = AgentsCases(loop, len(configs), x0, xhat0, None, None, q_u)
+    return [_per_start(names, t) for t in cases(zero_policy, int(cfg.eval.horizon), cfg.env)]
 
 
 class PopulationEvaluation:
-    """The K agents' periodic rollouts at once; `agents` are the population's AgentRuns (the
-    same plant, eval starts, horizon, features and selection suite: only q_u may differ)."""
+    """The K agents' evaluation rollouts at once; `agents` are the population's AgentRuns (the
+    same plant, eval starts, horizon, features and suites: only q_u may differ)."""
 
     def __init__(self, agents: Sequence, actor: nn.Module, device: torch.device) -> None:
         first = agents[0]
         cfg = first.cfg
         # eval.compile: the same plants and laws with the sample compiled (rlsmc/sim/coupled.py)
         compiled = bool(cfg.eval.get("compile", False))
+        self.eager_loop: CoupledPlants = first.loop
         self.loop: CoupledPlants = (
             make_loop(cfg, make_physics(cfg), compile=True) if compiled else first.loop
         )
         self.actor, self.device, self.K = actor, device, len(agents)
         self.horizon, self.env_cfg = int(cfg.eval.horizon), cfg.env
-        self.starts = list(first.eval_starts)
-        x0 = [list(map(float, v)) for v in first.eval_starts.values()]
-        xhat0 = (
-            [list(v) for v in x0]
-            if cfg.eval.xhat0 is None
-            else [list(map(float, cfg.eval.xhat0))] * len(x0)
-        )
+        self.q_u = [float(a.cfg.env.q_u) for a in agents]
+        self.starts, x0, xhat0 = _starts(cfg)
         truths = [self.loop.true] * len(x0)
         refs = [self.loop.smc.reference] * len(x0)
-        self.suite: SuiteEvaluator | None = first.selection.evaluator
-        if self.suite is not None:
-            cases = self.suite.suite.cases
-            x0 += [list(c.x0) for c in cases]
-            xhat0 += [list(c.xhat0) for c in cases]
-            truths += [c.true for c in cases]
-            refs += [c.reference for c in cases]
-        self.C = len(x0)  # copies per agent
-        dtype, K = self.loop.dtype, self.K
-        self.x0 = torch.tensor(x0 * K, dtype=dtype)
-        self.xhat0 = torch.tensor(xhat0 * K, dtype=dtype)
-        self.stacked = self.loop.with_truths(truths * K)
-        self.reference = batch_references(refs * K, dtype)
-        q_u = torch.tensor([float(a.cfg.env.q_u) for a in agents], dtype=dtype)
-        self.q_u = q_u.repeat_interleave(self.C)
+        self.suite: Suite | None = None
+        if first.selection.evaluator is not None:
+            self.suite = first.selection.evaluator.suite
+            x0 = x0 + [list(c.x0) for c in self.suite.cases]
+            xhat0 = xhat0 + [list(c.xhat0) for c in self.suite.cases]
+            truths += [c.true for c in self.suite.cases]
+            refs += [c.reference for c in self.suite.cases]
+        self.cases = AgentsCases(self.loop, self.K, x0, xhat0, truths, refs, self.q_u)
+        self.C = self.cases.C  # copies per agent
 
-    def policy(self, obs: Tensor) -> Tensor:
-        """The K deterministic actors on their own copies: [K·C, obs] -> [K·C]."""
-        out = self.actor(obs.to(self.device).reshape(self.K, self.C, -1))
-        return out.reshape(-1).cpu()
-
-    def __call__(self) -> list[Rollouts]:
-        """Agent k's (start trajectories, selection-suite trajectory or None), for every k."""
-        env = self.env_cfg
-        traj = rollout(
-            self.loop,
-            self.policy,
-            self.x0,
-            self.xhat0,
-            self.horizon,
-            env.features,
-            env.q,
-            self.q_u,
-            float(env.get("divergence_bound", 1e3)),
-            stacked=self.stacked,
-            reference=self.reference,
-        )
+    def __call__(self, actor: nn.Module | None = None) -> list[Rollouts]:
+        """Agent k's (start trajectories, selection-suite trajectory or None) for every k, of the
+        stacked `actor` (default: the population's, i.e. its current weights)."""
+        policy = stacked_policy(actor or self.actor, self.K, self.C, self.device)
         out, S = [], len(self.starts)
-        for k in range(self.K):
-            base = k * self.C
-            starts = {
-                name: {key: v[base + i : base + i + 1] for key, v in traj.items()}
-                for i, name in enumerate(self.starts)
-            }
-            suite = None
-            if self.suite is not None:
-                suite = {key: v[base + S : base + self.C] for key, v in traj.items()}
-            out.append((starts, suite))
+        for traj in self.cases(policy, self.horizon, self.env_cfg):
+            suite = None if self.suite is None else {k: v[S:] for k, v in traj.items()}
+            out.append((_per_start(self.starts, {k: v[:S] for k, v in traj.items()}), suite))
+        return out
+
+    def report_suites(self, suites: Sequence[Suite], actor: nn.Module) -> list[dict[str, Traj]]:
+        """Agent k's {suite name: trajectory of its cases} of the stacked `actor`, all suites in
+        one rollout (the eager loop: they run once)."""
+        loop = self.eager_loop
+        cases = [c for s in suites for c in s.cases]
+        batch = AgentsCases(
+            loop,
+            self.K,
+            [c.x0 for c in cases],
+            [c.xhat0 for c in cases],
+            [c.true for c in cases],
+            [c.reference for c in cases],
+            self.q_u,
+        )
+        policy = stacked_policy(actor, self.K, batch.C, self.device)
+        out = []
+        for traj in batch(policy, self.horizon, self.env_cfg):
+            per, start = {}, 0
+            for s in suites:
+                end = start + len(s.cases)
+                per[s.name] = {k: v[start:end] for k, v in traj.items()}
+                start = end
+            out.append(per)
         return out

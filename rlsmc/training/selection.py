@@ -86,11 +86,27 @@ class Selection:
             counters.best_validation = list(key)
         return better
 
-    def report(self, policy: Callable, out: Path) -> dict[str, dict]:
+    def report_evaluators(self) -> dict[str, SuiteEvaluator]:
+        """The report suites' evaluators (each rolls the nominal law out on its cases once)."""
+        return {suite.name: self._evaluator(suite) for suite in self.reported}
+
+    def report(
+        self,
+        policy: Callable,
+        out: Path,
+        trajs: dict | None = None,
+        evaluators: dict[str, SuiteEvaluator] | None = None,
+    ) -> dict[str, dict]:
         """Once, after selection: every report suite on the kept policy (and the selection
-        suite's latest report), written as suite_<name>.{json,md}; {name: aggregates}."""
+        suite's latest report), written as suite_<name>.{json,md}; {name: aggregates}.
+        `trajs` ({suite: rollout of its cases by `policy`}) and `evaluators` (report_evaluators)
+        made elsewhere (a population's, for all its agents at once), else made here."""
+        evaluators = evaluators if evaluators is not None else self.report_evaluators()
         for suite in self.reported:
-            self.reports[suite.name] = self._evaluator(suite)(policy, "policy")
+            ev, traj = evaluators[suite.name], None if trajs is None else trajs[suite.name]
+            self.reports[suite.name] = (
+                ev(policy, "policy") if traj is None else ev.report(traj, "policy")
+            )
         for name, report in self.reports.items():
             write_json(out / f"suite_{name}.json", report)
             write_suite_report(out / f"suite_{name}.json")

@@ -8,6 +8,7 @@ boundaries counted over all copies.
 
 from __future__ import annotations
 
+import dataclasses
 import random
 import sys
 import time
@@ -64,9 +65,13 @@ class Trainer:
     `run()`: collect → update → end of episode (log, evaluate, checkpoint) until
     trainer.episodes episodes have ended, and the final evaluation, exports and metrics."""
 
-    def __init__(self, cfg: DictConfig, resumed_at: int | None = None) -> None:
+    def __init__(
+        self, cfg: DictConfig, resumed_at: int | None = None, nominal_trajs: dict | None = None
+    ) -> None:
         """`resumed_at`: a population's agent resumed by rlsmc/training/population.py (its env
-        step: TensorBoard purges from there, the config text is not written again)."""
+        step: TensorBoard purges from there, the config text is not written again);
+        `nominal_trajs`: the nominal law's trajectories from eval.starts rolled out elsewhere (a
+        population's, for all its agents at once), else here."""
         self.t_start = time.perf_counter()
         validate_config(cfg)
         check_population(cfg)
@@ -102,7 +107,7 @@ class Trainer:
         self.logger = Logger(cfg.logger, self.out, purge_step=purge)
         if resume is None and resumed_at is None:
             self.logger.text("config", f"```yaml\n{OmegaConf.to_yaml(cfg)}\n```")
-        self.nominal_trajs = rollout_starts(
+        self.nominal_trajs = nominal_trajs or rollout_starts(
             self.loop, zero_policy, self.eval_starts, cfg.eval.xhat0, int(cfg.eval.horizon), cfg.env
         )
         self.times = {"env": 0.0, "update": 0.0, "eval": 0.0}
@@ -241,22 +246,29 @@ class Trainer:
             self.best["actor"] = {k: v.detach().clone() for k, v in weights.items()}
         return results
 
+    def evaluate_last(self, rollouts: tuple | None = None) -> dict:
+        """The final evaluation of the last policy (written to the run dir unless keep=best);
+        like every evaluation it may become the best (`rollouts` as in `evaluate`)."""
+        return self.evaluate(out_dir=None if self.keep_best else self.out, rollouts=rollouts)
+
     def checkpoint(self) -> None:
         state = training_state(
             self.cfg, self.agent, self.env, self.carrier, self.counters, self.best
         )
         save_checkpoint(self.out, state)
 
-    def finish(self, loop_s: dict[str, float]) -> dict:
+    def finish(self, loop_s: dict[str, float], rollouts: FinalRollouts | None = None) -> dict:
         """Final deterministic evaluation (of the last policy, or of the best evaluated one when
-        trainer.keep=best), the report suites, exports and the run's metrics."""
+        trainer.keep=best), the report suites, exports and the run's metrics. `rollouts`: those
+        evaluations' rollouts made elsewhere (a population's, for all its agents at once)."""
         cfg, c, out, actor = self.cfg, self.counters, self.out, self.agent.actor
-        final = self.evaluate(out_dir=None if self.keep_best else out)
+        r = rollouts or FinalRollouts()
+        final = r.last if r.last is not None else self.evaluate_last()
         if self.keep_best and "actor" in self.best:
             actor.module.load_state_dict(self.best["actor"])
-            final = self.evaluate(out_dir=out, log=False)
+            final = self.evaluate(out_dir=out, log=False, rollouts=r.kept)
         if self.selection.active:  # once, after selection: the kept policy
-            final["suites"] = self.selection.report(self.policy, out)
+            final["suites"] = self.selection.report(self.policy, out, r.reports, r.evaluators)
         c.wall_time_s = time.perf_counter() - self.t_wall0
         export_run_policy(out, actor, self.env, cfg, self.loop.order)
         if cfg.figures.write:
@@ -289,6 +301,19 @@ class Trainer:
         self.logger.hparams(run_hparams(cfg, job_overrides()), hparam_metrics(metrics))
         self.logger.close()
         return metrics
+
+
+@dataclasses.dataclass
+class FinalRollouts:
+    """What Trainer.finish would otherwise make itself (None: made by finish): the last
+    policy's final evaluation (evaluate_last's results), the kept one's rollouts (Trainer.
+    evaluate's `rollouts`), the report suites' trajectories of the kept one and their
+    evaluators (Selection.report's `trajs`, `evaluators`)."""
+
+    last: dict | None = None
+    kept: tuple | None = None
+    reports: dict | None = None
+    evaluators: dict | None = None
 
 
 # -- helpers ------------------------------------------------------------------------------------
