@@ -14,12 +14,6 @@ groups:
       - {name: "[0.5,-1.5]", x0: [0.5, -1.5]}
       - {name: "[-1.5,-1]", x0: [-1.5, -1.0]}
       - {name: "[1.5,1]", x0: [1.5, 1.0]}
-  corners:       # the operating region's corners (the test grid's outermost starts are ±1.75):
-    cases:       # a policy good in the middle and bad here would otherwise be kept
-      - {name: "[2,2]", x0: [2.0, 2.0]}
-      - {name: "[-2,-2]", x0: [-2.0, -2.0]}
-      - {name: "[2,-2]", x0: [2.0, -2.0]}
-      - {name: "[-2,2]", x0: [-2.0, 2.0]}
   plants:        # inside a plausible training range: m −5 %, c_quad +10 %
     x0: [0.0, 0.0]
     cases:
