@@ -1,0 +1,3 @@
+- +exp=robust
+- trainer.progress=false
+- seed=4
