@@ -4,6 +4,8 @@ side by side in one process, and which population network is fastest here.
     python -m benchmarks.population [--episodes 4] [--out docs/bench]
 
     python -m benchmarks.population --only-evaluation   # the evaluation keys alone
+    python -m benchmarks.population --widths 64 --episodes 20 --out <dir>   # the 20-episode
+        # 64-wide run whose ratio docs/bench/results.json reports as population_speedup_64
 
 Keys merged into <out>/results.json: population_speedup_64 and population_speedup_512 (agent
 env samples per second of wall time, a 5-agent population / 5 sequential single runs of the
