@@ -127,3 +127,36 @@ def test_grid_and_sweep_settings_are_checked(tmp_path, capsys):
         "rlsmc: error: figures.grid.points=1: must be an integer >= 2"
     )
     assert not (run / "figures").exists()
+
+
+def test_mismatch_sweep_in_one_rollout_equals_a_rollout_per_scale():
+    """Under the nominal law the sweep's (scale, start) copies share one rollout with per-copy
+    truths; each equals the rollout of a loop built for that scale (plant.mismatch = s)."""
+    import copy
+
+    import torch
+    from omegaconf import open_dict
+
+    from rlsmc.evaluation.metrics import rms
+    from rlsmc.evaluation.robustness import rms_e1_vs_mismatch
+    from rlsmc.evaluation.rollout import rollout_batch
+
+    cfg = compose_config("train", ["+exp=paper", "env.horizon=20"])
+    starts = {"a": [0.0, 0.0], "b": [1.5, -1.0]}
+    scales = [0.0, 0.6, 1.4]
+
+    def policy(obs):  # any state feedback that is not zero
+        return 0.3 * torch.tanh(obs[:, 0]) - 0.1 * obs[:, 1]
+
+    got = rms_e1_vs_mismatch(cfg, "nominal", policy, scales, starts)
+    for i, s in enumerate(scales):
+        scaled = copy.deepcopy(cfg)
+        with open_dict(scaled):
+            scaled.plant.mismatch = s
+        loop = make_loop(scaled, make_physics(scaled))
+        x0 = torch.tensor(list(starts.values()), dtype=loop.dtype)
+        traj = rollout_batch(loop, policy, x0, None, 20, cfg.env)
+        want = rms(traj["e"][:, 1:, 0].numpy(), axis=1)
+        for j, name in enumerate(starts):
+            assert got[name][i] == pytest.approx(float(want[j]), rel=1e-12, abs=1e-15)
+    assert got["b"][0] != got["b"][2]  # the scales change the plant

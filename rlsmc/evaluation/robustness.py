@@ -12,7 +12,7 @@ from omegaconf import DictConfig, open_dict
 
 from rlsmc.config.schema import GridConfig
 from rlsmc.evaluation.metrics import rms
-from rlsmc.evaluation.rollout import Policy, rollout_batch
+from rlsmc.evaluation.rollout import Policy, rollout, rollout_batch
 from rlsmc.runtime.errors import ConfigError
 from rlsmc.runtime.validate import check_node
 from rlsmc.sim.coupled import CoupledPlants
@@ -55,19 +55,53 @@ def rms_e1_vs_mismatch(
     scales: Sequence[float],
     starts: Mapping[str, Sequence[float]],
 ) -> dict[str, list[float]]:
-    """RMS e1 per named start (one batched rollout per scale) with the truth moved to
-    model + s·(truth − model) for each s in `scales`; the controller stays as designed."""
+    """RMS e1 per named start with the truth moved to model + s·(truth − model) for each s in
+    `scales`; the controller stays as designed. Under the nominal law (the policies' law, which
+    is designed on the model alone) every (scale, start) is one copy of ONE rollout with its own
+    truth (CoupledPlants.with_truths); a law designed with the truth (a baseline) is rebuilt
+    and rolled out per scale."""
     out: dict[str, list[float]] = {name: [] for name in starts}
     x0 = [list(map(float, v)) for v in starts.values()]
-    for s in scales:  # each >= 0: FiguresConfig.mismatch_scales
-        scaled = copy.deepcopy(cfg)
-        with open_dict(scaled):
-            scaled.plant.mismatch = float(s)
+    truths = [make_physics(_scaled(cfg, s)).true for s in scales]  # each s >= 0: FiguresConfig
+    horizon = int(cfg.eval.horizon)
+    if law == "nominal":
+        plants = make_loop(cfg, make_physics(cfg), law=law)
+        x = torch.tensor([v for _ in scales for v in x0], dtype=plants.dtype)
+        xh = x if cfg.eval.xhat0 is None else torch.tensor([list(cfg.eval.xhat0)] * len(x))
+        stacked = plants.with_truths([t for t in truths for _ in x0])
+        env = cfg.env
+        with np.errstate(invalid="ignore", over="ignore"):
+            traj = rollout(
+                plants,
+                policy,
+                x,
+                xh.to(plants.dtype),
+                horizon,
+                env.features,
+                env.q,
+                float(env.q_u),
+                float(env.get("divergence_bound", 1e3)),
+                stacked=stacked,
+            )
+            values = rms(traj["e"][:, 1:, 0].numpy(), axis=1).reshape(len(scales), len(x0))
+        for row in values:
+            for name, v in zip(starts, row, strict=True):
+                out[name].append(float(v))
+        return out
+    for s in scales:
+        scaled = _scaled(cfg, s)
         plants = make_loop(scaled, make_physics(scaled), law=law)
         x = torch.tensor(x0, dtype=plants.dtype)
         with np.errstate(invalid="ignore", over="ignore"):
-            traj = rollout_batch(plants, policy, x, cfg.eval.xhat0, int(cfg.eval.horizon), cfg.env)
+            traj = rollout_batch(plants, policy, x, cfg.eval.xhat0, horizon, cfg.env)
             values = rms(traj["e"][:, 1:, 0].numpy(), axis=1)
         for name, v in zip(starts, values, strict=True):
             out[name].append(float(v))
     return out
+
+
+def _scaled(cfg: DictConfig, s: float) -> DictConfig:
+    scaled = copy.deepcopy(cfg)
+    with open_dict(scaled):
+        scaled.plant.mismatch = float(s)
+    return scaled
