@@ -51,13 +51,14 @@ def test_agent_k_matches_its_single_run(tmp_path):
         assert metrics[k]["episode_returns"] == pytest.approx(want["episode_returns"], rel=1e-4)
 
 
-DRAWS = [  # per-episode draws inside the env: each agent's come from its own generator
+DRAWS = [  # draws inside the env: each agent's come from its own generator
     "env.batch_size=2",
     "env.x0_low=[-2,-2]",
     "env.x0_high=[2,2]",
     "env.bound=-2",  # episodes end at different samples: the agents' resets fall apart
     "uncertainty=randomise",
     "uncertainty.randomise.m=[0.7,0.9]",
+    "uncertainty.noise_std=0.01",  # measurement noise at every observation
     "+env.reference_draws={sine: {amplitude: [0.5, 1.5]}, smooth_step: {weight: 0.5}}",
 ]
 

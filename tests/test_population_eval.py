@@ -31,6 +31,7 @@ OVER = [
     "trainer.selection_suite=validation",
     "+trainer.population_values.env.q_u=[0.0,0.3]",  # the rewards charge each agent's own
     "+eval.starts.side=[1.5,-0.5]",
+    "uncertainty.noise_std=0.01",  # each single rollout draws its noise from a seed-0 generator
 ]
 
 

@@ -75,10 +75,6 @@ def check_population(cfg: DictConfig) -> None:
     refusals = {
         "loss.name": (cfg.loss.name != "ddpg", "populations train DDPG only"),
         "optim.bf16_autocast": (bool(cfg.optim.bf16_autocast), "not with populations"),
-        "uncertainty.noise_std": (
-            float(cfg.uncertainty.noise_std) != 0,
-            "per-agent measurement noise: not yet",
-        ),
     }
     for key, (refused, why) in refusals.items():
         if refused:

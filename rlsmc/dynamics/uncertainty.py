@@ -17,6 +17,7 @@ the training env (rlsmc/training/env.py), uniformly in [low, high].
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 
 import torch
 from omegaconf import OmegaConf
@@ -26,6 +27,8 @@ from rlsmc.dynamics.plants.base import NormalFormPlant
 from rlsmc.runtime.errors import ConfigError
 from rlsmc.runtime.keys import ge, gt, key, node
 from rlsmc.runtime.validate import check_node
+
+Groups = Sequence[tuple[int, torch.Generator]]  # rows of a batch, each with its own generator
 
 
 # -- the `uncertainty` node (conf/uncertainty/none.yaml), each key declared once ----------------
@@ -113,13 +116,22 @@ class Uncertainty:
         """Δf + δg·G·u_applied on x_n' of the original plant; g_u = G(t, x)·u_applied."""
         return self.delta_f(t, x) + self.delta_g(t, x) * g_u
 
-    def measure(self, x: Tensor, generator: torch.Generator | None) -> Tensor:
-        """x as measured: x + N(0, noise_std²) per entry, drawn from `generator`."""
+    def measure(self, x: Tensor, generator: torch.Generator | Groups | None) -> Tensor:
+        """x as measured: x + N(0, noise_std²) per entry, drawn from `generator`, or with
+        groups [(rows, generator), …] (rows summing to x's) each group's rows from its own
+        generator (a population's copies: each agent's as its single run draws them)."""
         if not self.noise_std:
             return x
         if generator is None:
             raise ValueError("uncertainty.noise_std > 0: the measurement needs a generator")
-        noise = torch.randn(x.shape, generator=generator, dtype=x.dtype)
+        if isinstance(generator, torch.Generator):
+            noise = torch.randn(x.shape, generator=generator, dtype=x.dtype)
+        else:
+            parts = [
+                torch.randn((rows, *x.shape[1:]), generator=g, dtype=x.dtype)
+                for rows, g in generator
+            ]
+            noise = torch.cat(parts)
         return x + self.noise_std * noise.to(x.device)
 
 

@@ -70,6 +70,7 @@ def rollout(
     divergence_bound: float = 1e3,
     stacked: NormalFormPlant | None = None,
     reference: Reference | None = None,
+    noise_groups: Sequence[int] | None = None,
 ) -> dict[str, Tensor]:
     """Roll B = x0.shape[0] copies for `horizon` samples; every entry is [B, N+1, ...].
 
@@ -80,6 +81,8 @@ def rollout(
     `stacked` (per-copy truths, CoupledPlants.with_truths) and `reference` (per-copy reference)
     make every copy its own case (rlsmc/evaluation/suite_eval.py); None: the configured ones.
     `q_u` may be [B], per copy (a population's agents: rlsmc/training/population_eval.py).
+    `noise_groups`: consecutive row counts (summing to B) that draw their measurement noise
+    each from its own generator seeded 0, as each would in a rollout of its own.
     """
     X = torch.stack([x0, xhat0], dim=-2).to(plants.dtype)
     B = X.shape[0]
@@ -107,7 +110,11 @@ def rollout(
     rewards = []
     z = plants.initial_law_state(B)
     # Measurement noise (uncertainty.noise_std): the same seeded sequence for every rollout.
-    noise = torch.Generator().manual_seed(0) if plants.uncertainty.noise_std else None
+    noise = None
+    if plants.uncertainty.noise_std:
+        noise = torch.Generator().manual_seed(0)
+        if noise_groups is not None:
+            noise = [(int(n), torch.Generator().manual_seed(0)) for n in noise_groups]
     for k in range(horizon + 1):
         obs = observe(plants, features, t, X, noise, reference)
         u1 = policy(obs).reshape(-1).to(plants.dtype)

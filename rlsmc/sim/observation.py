@@ -14,6 +14,7 @@ import torch
 from torch import Tensor
 
 from rlsmc.dynamics.reference import Reference
+from rlsmc.dynamics.uncertainty import Groups
 from rlsmc.sim.coupled import ORIGINAL, SIMPLIFIED, CoupledPlants
 
 FEATURES = ("e", "x", "x_hat", "ref", "t", "u_hat")
@@ -37,12 +38,13 @@ def observe(
     features: Sequence[str],
     t: Tensor,
     X: Tensor,
-    generator: torch.Generator | None = None,
+    generator: torch.Generator | Groups | None = None,
     reference: Reference | None = None,
 ) -> Tensor:
     """The observation for state (t [B], X [B, 2, n]) as a float32 tensor [B, obs_dim].
 
-    e and x come from the measured x (uncertainty.noise_std, noise drawn from `generator`);
+    e and x come from the measured x (uncertainty.noise_std, noise drawn from `generator`, or
+    per group of rows from its own: Uncertainty.measure);
     x̂, the reference (`reference` per copy, else the designed one) and t are exact."""
     x = plants.uncertainty.measure(X[..., ORIGINAL, :], generator)
     parts = []

@@ -125,6 +125,19 @@ class CoupledPlantEnv(EnvBase):
             parts.append(draw(size, rng if resets else torch.Generator()))
         return torch.cat(parts)
 
+    def _noise(self, mask: Tensor | None = None):
+        """The measurement noise's generator: the env's, or per group its own — a throwaway
+        one for a group none of whose copies resets (`mask`), as in `_draw`."""
+        if self.group_rngs is None:
+            return self.rng
+        B = self.batch_size[0]
+        size = B // len(self.group_rngs)
+        out = []
+        for g, rng in enumerate(self.group_rngs):
+            resets = mask is None or bool(mask.reshape(B)[g * size : (g + 1) * size].any())
+            out.append((size, rng if resets else torch.Generator()))
+        return out
+
     def _reset(self, tensordict: TensorDictBase | None, **kwargs) -> TensorDictBase:
         B = self.batch_size[0]
         mask = None if tensordict is None else tensordict.get("_reset", None)
@@ -163,7 +176,9 @@ class CoupledPlantEnv(EnvBase):
         return TensorDict(
             {
                 **extra,
-                "observation": observe(self.plants, self.features, t, X, self.rng, reference),
+                "observation": observe(
+                    self.plants, self.features, t, X, self._noise(mask), reference
+                ),
                 "state": X,
                 "time": t.unsqueeze(-1),
                 "episode_return": ret,
@@ -197,7 +212,9 @@ class CoupledPlantEnv(EnvBase):
         return TensorDict(
             {
                 **extra,
-                "observation": observe(self.plants, self.features, s.t, s.X, self.rng, reference),
+                "observation": observe(
+                    self.plants, self.features, s.t, s.X, self._noise(), reference
+                ),
                 "state": s.X,
                 "time": s.t.unsqueeze(-1),
                 "episode_return": s.ret.unsqueeze(-1).float(),

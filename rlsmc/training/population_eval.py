@@ -42,6 +42,7 @@ class AgentsCases:
         truths: Sequence[NormalFormPlant] | None,
         refs: Sequence[Reference] | None,
         q_u: Sequence[float],
+        parts: Sequence[int] | None = None,
     ) -> None:
         dtype = loop.dtype
         self.loop, self.K, self.C = loop, K, len(x0)
@@ -50,6 +51,10 @@ class AgentsCases:
         self.stacked = None if truths is None else loop.with_truths(list(truths) * K)
         self.reference = None if refs is None else batch_references(list(refs) * K, dtype)
         self.q_u = torch.tensor(list(q_u), dtype=dtype).repeat_interleave(self.C)
+        # the rollouts a single run would make of these cases, by size: measurement noise is
+        # drawn per part and agent from its own generator, as each of those rollouts draws it
+        self.noise_groups = list(parts or [self.C]) * K
+        assert sum(self.noise_groups) == K * self.C
 
     def __call__(self, policy: Callable[[Tensor], Tensor], horizon: int, env_cfg) -> list[Traj]:
         """The rollout of `policy` on every copy ([K·C, obs] -> [K·C]); agent k's [C, …] slices."""
@@ -65,6 +70,7 @@ class AgentsCases:
             float(env_cfg.get("divergence_bound", 1e3)),
             stacked=self.stacked,
             reference=self.reference,
+            noise_groups=self.noise_groups,
         )
         C = self.C
         return [{key: v[k * C : (k + 1) * C] for key, v in traj.items()} for k in range(self.K)]
@@ -126,7 +132,8 @@ class PopulationEvaluation:
             xhat0 = xhat0 + [list(c.xhat0) for c in self.suite.cases]
             truths += [c.true for c in self.suite.cases]
             refs += [c.reference for c in self.suite.cases]
-        self.cases = AgentsCases(self.loop, self.K, x0, xhat0, truths, refs, self.q_u)
+        parts = [len(self.starts)] + ([len(self.suite.cases)] if self.suite is not None else [])
+        self.cases = AgentsCases(self.loop, self.K, x0, xhat0, truths, refs, self.q_u, parts)
         self.C = self.cases.C  # copies per agent
 
     def __call__(self, actor: nn.Module | None = None) -> list[Rollouts]:
@@ -152,6 +159,7 @@ class PopulationEvaluation:
             [c.true for c in cases],
             [c.reference for c in cases],
             self.q_u,
+            [len(s.cases) for s in suites],
         )
         policy = stacked_policy(actor, self.K, batch.C, self.device)
         out = []
