@@ -1,0 +1,5 @@
+- +exp=robust
+- env.x0_low=[-2.5,-2.5]
+- env.x0_high=[2.5,2.5]
+- trainer.progress=false
+- seed=2
