@@ -1,0 +1,7 @@
+- +exp=robust
+- actor.hidden=[128,128]
+- actor.linear=32
+- critic.obs_hidden=[128]
+- critic.action_hidden=[128]
+- critic.joint_hidden=[128,128]
+- trainer.progress=false
