@@ -1,0 +1,3 @@
+- +exp=robust
+- env.q=[1.0,0.1]
+- trainer.progress=false
