@@ -1,0 +1,3 @@
+- +exp=robust
+- loss=td3
+- trainer.progress=false
