@@ -42,8 +42,8 @@ def suite_calls(monkeypatch) -> list[tuple[str, dict]]:
     calls: list[tuple[str, dict]] = []
     evaluate = SuiteEvaluator.__call__
 
-    def recording(self, policy, controller):
-        report = evaluate(self, policy, controller)
+    def recording(self, policy, controller, traj=None):
+        report = evaluate(self, policy, controller, traj)
         calls.append((self.name, report["aggregates"]["overall"]))
         return report
 

@@ -12,7 +12,7 @@ from omegaconf import DictConfig, open_dict
 
 from rlsmc.config.schema import GridConfig
 from rlsmc.evaluation.metrics import rms
-from rlsmc.evaluation.rollout import Policy, rollout, rollout_batch
+from rlsmc.evaluation.rollout import Policy, rollout_batch
 from rlsmc.runtime.errors import ConfigError
 from rlsmc.runtime.validate import check_node
 from rlsmc.sim.coupled import CoupledPlants
@@ -67,22 +67,9 @@ def rms_e1_vs_mismatch(
     if law == "nominal":
         plants = make_loop(cfg, make_physics(cfg), law=law)
         x = torch.tensor([v for _ in scales for v in x0], dtype=plants.dtype)
-        xh = x if cfg.eval.xhat0 is None else torch.tensor([list(cfg.eval.xhat0)] * len(x))
         stacked = plants.with_truths([t for t in truths for _ in x0])
-        env = cfg.env
         with np.errstate(invalid="ignore", over="ignore"):
-            traj = rollout(
-                plants,
-                policy,
-                x,
-                xh.to(plants.dtype),
-                horizon,
-                env.features,
-                env.q,
-                float(env.q_u),
-                float(env.get("divergence_bound", 1e3)),
-                stacked=stacked,
-            )
+            traj = rollout_batch(plants, policy, x, cfg.eval.xhat0, horizon, cfg.env, stacked)
             values = rms(traj["e"][:, 1:, 0].numpy(), axis=1).reshape(len(scales), len(x0))
         for row in values:
             for name, v in zip(starts, row, strict=True):

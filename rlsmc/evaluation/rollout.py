@@ -218,7 +218,16 @@ def rollout_starts(
     single-copy trajectories."""
     x0 = torch.tensor([list(map(float, v)) for v in starts.values()], dtype=plants.dtype)
     traj = rollout_batch(plants, policy, x0, xhat0, horizon, env_cfg)
-    return {name: {k: v[i : i + 1] for k, v in traj.items()} for i, name in enumerate(starts)}
+    return dict(zip(starts, split_rows(traj, [1] * len(starts)), strict=True))
+
+
+def split_rows(traj: dict[str, Tensor], sizes: Sequence[int]) -> list[dict[str, Tensor]]:
+    """A batched rollout's copies cut into consecutive parts of `sizes` rows (summing to B)."""
+    out, start = [], 0
+    for n in sizes:
+        out.append({k: v[start : start + n] for k, v in traj.items()})
+        start += n
+    return out
 
 
 def rollout_batch(
@@ -228,9 +237,10 @@ def rollout_batch(
     xhat0: Sequence[float] | None,
     horizon: int,
     env_cfg,
+    stacked: NormalFormPlant | None = None,
 ) -> dict[str, Tensor]:
     """rollout from the starts x0 [B, n] (x̂0 = x0 unless given) with the env config's
-    features and reward weights."""
+    features and reward weights; `stacked` as in `rollout` (per-copy truths)."""
     xh = x0 if xhat0 is None else torch.tensor([list(map(float, xhat0))] * len(x0))
     return rollout(
         plants,
@@ -242,6 +252,7 @@ def rollout_batch(
         env_cfg.q,
         float(env_cfg.q_u),
         float(env_cfg.get("divergence_bound", 1e3)),
+        stacked=stacked,
     )
 
 

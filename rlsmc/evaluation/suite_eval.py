@@ -95,14 +95,14 @@ class SuiteEvaluator:
     def name(self) -> str:
         return self.suite.name
 
-    def __call__(self, policy: Policy, controller: str) -> dict:
-        """The suite's report for `policy` on the loop's law (`controller` names it)."""
-        traj = rollout_suite(self.loop, policy, self.batch, self.horizon, self.env_cfg)
-        return self.report(traj, controller)
-
-    def report(self, traj: dict[str, Tensor], controller: str) -> dict:
-        """The suite's report from a rollout of its cases in order (copy i: case i), whoever
-        rolled it out (a population rolls all its agents' at once)."""
+    def __call__(
+        self, policy: Policy, controller: str, traj: dict[str, Tensor] | None = None
+    ) -> dict:
+        """The suite's report for `policy` on the loop's law (`controller` names it). `traj`:
+        the rollout of the cases in order (copy i: case i) already made by `policy` (a
+        population rolls all its agents' at once), else rolled out here."""
+        if traj is None:
+            traj = rollout_suite(self.loop, policy, self.batch, self.horizon, self.env_cfg)
         return suite_report(self, case_metrics(self.loop, traj, self.tol), controller)
 
 

@@ -111,25 +111,9 @@ class CoupledPlantEnv(EnvBase):
             raise ValueError(f"{self.batch_size[0]} copies: not {len(seeds)} equal groups")
         self.group_rngs = [torch.Generator().manual_seed(int(s)) for s in seeds]
 
-    def _draw(self, draw, mask: Tensor | None) -> Tensor:
-        """draw(count, generator) for every copy: one call on the env's generator, or one per
-        group on its own generator — skipped (a throwaway draw) for a group none of whose copies
-        resets, as its single run would not have reset then."""
-        B = self.batch_size[0]
-        if self.group_rngs is None:
-            return draw(B, self.rng)
-        size = B // len(self.group_rngs)
-        parts = []
-        for g, rng in enumerate(self.group_rngs):
-            resets = mask is None or bool(mask.reshape(B)[g * size : (g + 1) * size].any())
-            parts.append(draw(size, rng if resets else torch.Generator()))
-        return torch.cat(parts)
-
-    def _noise(self, mask: Tensor | None = None):
-        """The measurement noise's generator: the env's, or per group its own — a throwaway
-        one for a group none of whose copies resets (`mask`), as in `_draw`."""
-        if self.group_rngs is None:
-            return self.rng
+    def _groups(self, mask: Tensor | None) -> list[tuple[int, torch.Generator]]:
+        """(copies, generator) per group: its own generator, or a throwaway one for a group
+        none of whose copies resets (`mask`), as its single run would not have reset then."""
         B = self.batch_size[0]
         size = B // len(self.group_rngs)
         out = []
@@ -137,6 +121,17 @@ class CoupledPlantEnv(EnvBase):
             resets = mask is None or bool(mask.reshape(B)[g * size : (g + 1) * size].any())
             out.append((size, rng if resets else torch.Generator()))
         return out
+
+    def _draw(self, draw, mask: Tensor | None) -> Tensor:
+        """draw(count, generator) for every copy: one call on the env's generator, or one per
+        group (`_groups`)."""
+        if self.group_rngs is None:
+            return draw(self.batch_size[0], self.rng)
+        return torch.cat([draw(size, rng) for size, rng in self._groups(mask)])
+
+    def _noise(self, mask: Tensor | None = None):
+        """The measurement noise's generator: the env's, or per group (`_groups`)."""
+        return self.rng if self.group_rngs is None else self._groups(mask)
 
     def _reset(self, tensordict: TensorDictBase | None, **kwargs) -> TensorDictBase:
         B = self.batch_size[0]

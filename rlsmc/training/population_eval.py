@@ -20,10 +20,11 @@ from torch import Tensor, nn
 
 from rlsmc.dynamics.plants import NormalFormPlant
 from rlsmc.dynamics.reference import Reference, batch_references
-from rlsmc.evaluation.rollout import rollout, zero_policy
+from rlsmc.evaluation.rollout import rollout, split_rows, zero_policy
 from rlsmc.evaluation.suites import Suite
 from rlsmc.sim.coupled import CoupledPlants
 from rlsmc.sim.physics import make_loop, make_physics
+from rlsmc.training.periodic_eval import eval_starts
 
 Traj = dict[str, Tensor]
 Rollouts = tuple[dict[str, Traj], Traj | None]  # (start trajectories, selection-suite trajectory)
@@ -72,8 +73,7 @@ class AgentsCases:
             reference=self.reference,
             noise_groups=self.noise_groups,
         )
-        C = self.C
-        return [{key: v[k * C : (k + 1) * C] for key, v in traj.items()} for k in range(self.K)]
+        return split_rows(traj, [self.C] * self.K)
 
 
 def stacked_policy(actor: nn.Module, K: int, C: int, device: torch.device) -> Callable:
@@ -85,22 +85,23 @@ def stacked_policy(actor: nn.Module, K: int, C: int, device: torch.device) -> Ca
     return policy
 
 
-def _starts(cfg) -> tuple[list[str], list[list[float]], list[list[float]]]:
-    names = list(cfg.eval.starts)
-    x0 = [list(map(float, cfg.eval.starts[n])) for n in names]
+def _starts(cfg, order: int) -> tuple[list[str], list[list[float]], list[list[float]]]:
+    """eval.starts' names, x0 and x̂0 (eval.xhat0, or x0), as rollout_starts takes them."""
+    starts = eval_starts(cfg, order)
+    x0 = list(starts.values())
     xhat0 = x0 if cfg.eval.xhat0 is None else [list(map(float, cfg.eval.xhat0))] * len(x0)
-    return names, x0, xhat0
+    return list(starts), x0, xhat0
 
 
 def _per_start(names: list[str], traj: Traj) -> dict[str, Traj]:
-    return {n: {key: v[i : i + 1] for key, v in traj.items()} for i, n in enumerate(names)}
+    return dict(zip(names, split_rows(traj, [1] * len(names)), strict=True))
 
 
 def nominal_rollouts(cfg, configs: Sequence) -> list[dict[str, Traj]]:
     """Every agent's nominal trajectories from eval.starts (Trainer.nominal_trajs: the nominal
     law alone, u1 = 0) in one rollout; `configs` the agents' configs (their q_u)."""
     loop = make_loop(cfg, make_physics(cfg), compile=False)
-    names, x0, xhat0 = _starts(cfg)
+    names, x0, xhat0 = _starts(cfg, loop.order)
     q_u = [float(c.env.q_u) for c in configs]
     cases = AgentsCases(loop, len(configs), x0, xhat0, None, None, q_u)
     return [_per_start(names, t) for t in cases(zero_policy, int(cfg.eval.horizon), cfg.env)]
@@ -122,7 +123,7 @@ class PopulationEvaluation:
         self.actor, self.device, self.K = actor, device, len(agents)
         self.horizon, self.env_cfg = int(cfg.eval.horizon), cfg.env
         self.q_u = [float(a.cfg.env.q_u) for a in agents]
-        self.starts, x0, xhat0 = _starts(cfg)
+        self.starts, x0, xhat0 = _starts(cfg, self.loop.order)
         truths = [self.loop.true] * len(x0)
         refs = [self.loop.smc.reference] * len(x0)
         self.suite: Suite | None = None
@@ -132,18 +133,20 @@ class PopulationEvaluation:
             xhat0 = xhat0 + [list(c.xhat0) for c in self.suite.cases]
             truths += [c.true for c in self.suite.cases]
             refs += [c.reference for c in self.suite.cases]
-        parts = [len(self.starts)] + ([len(self.suite.cases)] if self.suite is not None else [])
-        self.cases = AgentsCases(self.loop, self.K, x0, xhat0, truths, refs, self.q_u, parts)
+        self.parts = [len(self.starts)] + (
+            [len(self.suite.cases)] if self.suite is not None else []
+        )
+        self.cases = AgentsCases(self.loop, self.K, x0, xhat0, truths, refs, self.q_u, self.parts)
         self.C = self.cases.C  # copies per agent
 
     def __call__(self, actor: nn.Module | None = None) -> list[Rollouts]:
         """Agent k's (start trajectories, selection-suite trajectory or None) for every k, of the
         stacked `actor` (default: the population's, i.e. its current weights)."""
         policy = stacked_policy(actor or self.actor, self.K, self.C, self.device)
-        out, S = [], len(self.starts)
+        out = []
         for traj in self.cases(policy, self.horizon, self.env_cfg):
-            suite = None if self.suite is None else {k: v[S:] for k, v in traj.items()}
-            out.append((_per_start(self.starts, {k: v[:S] for k, v in traj.items()}), suite))
+            starts, *suite = split_rows(traj, self.parts)
+            out.append((_per_start(self.starts, starts), suite[0] if suite else None))
         return out
 
     def report_suites(self, suites: Sequence[Suite], actor: nn.Module) -> list[dict[str, Traj]]:
@@ -159,15 +162,11 @@ class PopulationEvaluation:
             [c.true for c in cases],
             [c.reference for c in cases],
             self.q_u,
-            [len(s.cases) for s in suites],
+            [len(s.cases) for s in suites],  # one rollout per suite in a single run
         )
         policy = stacked_policy(actor, self.K, batch.C, self.device)
-        out = []
-        for traj in batch(policy, self.horizon, self.env_cfg):
-            per, start = {}, 0
-            for s in suites:
-                end = start + len(s.cases)
-                per[s.name] = {k: v[start:end] for k, v in traj.items()}
-                start = end
-            out.append(per)
-        return out
+        sizes, names = [len(s.cases) for s in suites], [s.name for s in suites]
+        return [
+            dict(zip(names, split_rows(traj, sizes), strict=True))
+            for traj in batch(policy, self.horizon, self.env_cfg)
+        ]

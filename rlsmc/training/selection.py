@@ -60,9 +60,7 @@ class Selection:
         """The selection suite's trainer.selection_key of `policy` (lower is better), logged as
         eval/<suite>/… against env step `step` unless `logger` is None. `traj`: the rollout of
         the suite's cases by `policy` already made (a population's), else rolled out here."""
-        ev = self.evaluator
-        report = ev(policy, "policy") if traj is None else ev.report(traj, "policy")
-        self.reports[ev.name] = report
+        report = self.reports[self.evaluator.name] = self.evaluator(policy, "policy", traj)
         overall = report["aggregates"]["overall"]
         if logger is not None:
             name = self.evaluator.name
@@ -103,10 +101,8 @@ class Selection:
         made elsewhere (a population's, for all its agents at once), else made here."""
         evaluators = evaluators if evaluators is not None else self.report_evaluators()
         for suite in self.reported:
-            ev, traj = evaluators[suite.name], None if trajs is None else trajs[suite.name]
-            self.reports[suite.name] = (
-                ev(policy, "policy") if traj is None else ev.report(traj, "policy")
-            )
+            traj = None if trajs is None else trajs[suite.name]
+            self.reports[suite.name] = evaluators[suite.name](policy, "policy", traj)
         for name, report in self.reports.items():
             write_json(out / f"suite_{name}.json", report)
             write_suite_report(out / f"suite_{name}.json")
