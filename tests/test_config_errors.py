@@ -85,10 +85,10 @@ CASES = {
         ["+exp=smoke", "trainer.population=2", "+trainer.population_values.env.q_u=[0]"],
         ["trainer.population_values.env.q_u=[0]", "must be a list of 2 numbers"],
     ),
-    "population_td3": (
+    "population_bf16": (
         "train.py",
-        ["+exp=smoke", "trainer.population=2", "loss=td3"],
-        ["loss.name='td3'", "populations train DDPG only"],
+        ["+exp=smoke", "trainer.population=2", "optim.bf16_autocast=true"],
+        ["optim.bf16_autocast=True", "not with populations"],
     ),
     "multirun_nan_in_every_job": (
         "train.py",

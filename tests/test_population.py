@@ -30,9 +30,11 @@ SHORT = [
 ]
 
 
-def _weights_diff(pop: PopulationTrainer, k: int, single: Trainer) -> float:
-    diff = 0.0
-    for stacked, module in ((pop.actor, single.agent.actor), (pop.critic, single.agent.critic)):
+def _weights_diff(pop: PopulationTrainer, k: int, single: Trainer, critic: bool = True) -> float:
+    diff, nets = 0.0, [(pop.actor, single.agent.actor)]
+    if critic:
+        nets.append((pop.critic, single.agent.critic))
+    for stacked, module in nets:
         want, got = module.module.state_dict(), agent_state(stacked, k)
         diff = max(diff, *(float((want[n] - got[n]).abs().max()) for n in want))
     return diff
@@ -49,6 +51,42 @@ def test_agent_k_matches_its_single_run(tmp_path):
         assert metrics[k]["updates"] == want["updates"] >= 50
         assert _weights_diff(pop, k, single) <= 1e-5
         assert metrics[k]["episode_returns"] == pytest.approx(want["episode_returns"], rel=1e-4)
+
+
+def _td3_critics_diff(pop: PopulationTrainer, k: int, single: Trainer) -> float:
+    """Agent k's twin critics and their targets against the single run's TD3Loss's."""
+    loss, copies, diff = single.agent.loss, pop.critic.copies, 0.0
+    pairs = ((loss.qvalue_network_params, pop.critic), (loss.target_qvalue_network_params, None))
+    for params, net in pairs:
+        stacked = (net or pop.updater.target_critic).stacked
+        for i in range(copies):
+            got = agent_state(stacked, k * copies + i)
+            for key in params.keys(True, True):
+                want = params[key][i].detach()
+                diff = max(diff, float((want - got[".".join(key[1:])]).abs().max()))
+    return diff
+
+
+def test_agent_k_matches_its_td3_single_run(tmp_path):
+    over = [*SHORT, "loss=td3", "trainer.episodes=8"]  # 73 critic updates, 37 actor updates
+    pop = PopulationTrainer(
+        compose_config("train", [*over, "trainer.population=2"], tmp_path / "p")
+    )
+    metrics = pop.run()["agents"]
+    for k in range(2):
+        single = Trainer(compose_config("train", [*over, f"seed={k}"], tmp_path / f"s{k}"))
+        want = single.run()
+        assert metrics[k]["updates"] == want["updates"] >= 50
+        diff = max(_td3_critics_diff(pop, k, single), _weights_diff(pop, k, single, critic=False))
+        assert diff <= 1e-5
+        assert metrics[k]["episode_returns"] == pytest.approx(want["episode_returns"], rel=1e-4)
+    # the smoothing noise is each agent's own: agents with one seed draw the same noise
+    twins = compose_config(
+        "train", [*over, "trainer.population=2", "trainer.population_seeds=[0,0]"]
+    )
+    twins.paths.output_dir = str(tmp_path / "twins")
+    same = PopulationTrainer(twins).run()["agents"]
+    assert same[0]["episode_returns"] == same[1]["episode_returns"]
 
 
 DRAWS = [  # draws inside the env: each agent's come from its own generator

@@ -22,29 +22,37 @@ from torch.optim.adam import adam
 
 
 class FlatParams:
-    """The parameters of `modules` as views of one [K, P] tensor `flat` (rows: agents)."""
+    """The parameters of `modules` as views of one [K, P] tensor `flat` (rows: agents).
 
-    def __init__(self, modules: Sequence[nn.Module]) -> None:
+    `rows` stacked networks per agent (TD3's critic copies, rlsmc/agent/population_td3.py):
+    the parameters' leading dim is K·rows, agent k's networks are rows k·rows … k·rows + rows − 1,
+    and agent k's row of `flat` holds all of them (one clipping norm, one Adam row)."""
+
+    def __init__(self, modules: Sequence[nn.Module], rows: int = 1) -> None:
         self.params = [p for m in modules for p in m.parameters()]
-        K = self.params[0].shape[0]
+        n_rows = self.params[0].shape[0]
         sizes = [p[0].numel() for p in self.params]
         ref = self.params[0]
-        self.flat = torch.empty(K, sum(sizes), dtype=ref.dtype, device=ref.device)
+        base = torch.empty(n_rows, sum(sizes), dtype=ref.dtype, device=ref.device)
         offset = 0
         for p, n in zip(self.params, sizes, strict=True):
-            view = self.flat[:, offset : offset + n].view_as(p)
+            view = base[:, offset : offset + n].view_as(p)
             view.copy_(p.detach())
             p.data = view
             offset += n
+        self.rows = int(rows)
+        self.flat = base.view(n_rows // self.rows, -1)
 
     def grad(self) -> Tensor:
         """The gradients as one [K, P] tensor (zeros where a parameter got none)."""
-        K = self.flat.shape[0]
+        n_rows = self.flat.shape[0] * self.rows
         parts = [
-            p.grad.reshape(K, -1) if p.grad is not None else torch.zeros_like(p.reshape(K, -1))
+            p.grad.reshape(n_rows, -1)
+            if p.grad is not None
+            else torch.zeros_like(p.reshape(n_rows, -1))
             for p in self.params
         ]
-        return torch.cat(parts, dim=1)
+        return torch.cat(parts, dim=1).view(self.flat.shape)
 
     def zero_grad(self) -> None:
         for p in self.params:

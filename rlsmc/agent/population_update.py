@@ -1,5 +1,5 @@
-"""The DDPG update of a population: K agents' losses from one batched forward, summed, so that
-each agent's gradient is its own loss's alone and the per-agent Adam steps it as if alone.
+"""The DDPG / TD3 update of a population: K agents' losses from one batched forward, summed, so
+that each agent's gradient is its own loss's alone and the per-agent Adam steps it as if alone.
 
 TorchRL's DDPGLoss runs its networks through TensorDict parameter swaps (`to_module`) that know
 no population dimension, so the loss is written out here, the same math as
@@ -11,6 +11,14 @@ no population dimension, so the loss is written out here, the same math as
 
 with the target networks Q', μ' moved by the soft update after each step
 (tests/test_population.py: agent k against its single run, ≤ 1e-5 after 50 updates).
+
+TD3 (`smoothing` given; the same math as rlsmc.agent.components.make_loss's TD3Loss with mean
+reduction): the critic is agent k's nq copies (population_td3.TwinCritics), and
+
+    y_i = r_i + γ_k · (1 − term_i) · min_j Q'_{k,j}(s'_i, μ'_k(s'_i) + clip(σ·ε_i, ±c))
+    loss_value_k = mean_i Σ_j distance(Q_{k,j}(s_i, a_i), y_i)
+    loss_actor_k = mean_i −Q_{k,1}(s_i, μ_k(s_i))   (only every policy_delay-th update of agent
+                                                     k, with its soft target updates)
 """
 
 from __future__ import annotations
@@ -23,6 +31,7 @@ from torch.func import functional_call
 from torchrl.objectives.utils import distance_loss
 
 from rlsmc.agent.population_optim import FlatParams, PopulationAdam, clip_per_agent, soft_update
+from rlsmc.agent.population_td3 import TargetSmoothing
 
 
 def _frozen_copy(net: nn.Module) -> nn.Module:
@@ -33,7 +42,9 @@ def _frozen_copy(net: nn.Module) -> nn.Module:
 
 
 class PopulationUpdater:
-    """Per agent: a DDPG update (critic, actor, soft target update) of the agents in `mask`."""
+    """Per agent: a DDPG or TD3 update (critic, actor, soft target update) of the agents in
+    `mask`; `critic` is the stacked critic, or a TwinCritics of `copies` per agent with TD3's
+    `smoothing` and `policy_delay`."""
 
     def __init__(
         self,
@@ -48,53 +59,82 @@ class PopulationUpdater:
         weight_decay: float,
         grad_clip: float | None,
         fused: bool = False,
+        copies: int = 1,
+        policy_delay: int = 1,
+        smoothing: TargetSmoothing | None = None,
     ) -> None:
         self.actor, self.critic = actor, critic
+        self.smoothing, self.policy_delay = smoothing, int(policy_delay)
         self.loss_function, self.terminated_key = loss_function, terminated_key
         self.grad_clip = None if grad_clip is None else float(grad_clip)
-        self.flat_actor, self.flat_critic = FlatParams([actor]), FlatParams([critic])
+        self.flat_actor, self.flat_critic = FlatParams([actor]), FlatParams([critic], copies)
         # The targets start as copies of the networks (DDPGLoss's delayed parameters).
         self.target_actor, self.target_critic = _frozen_copy(actor), _frozen_copy(critic)
         self.flat_target_actor = FlatParams([self.target_actor])
-        self.flat_target_critic = FlatParams([self.target_critic])
+        self.flat_target_critic = FlatParams([self.target_critic], copies)
         device, dtype = self.flat_actor.flat.device, self.flat_actor.flat.dtype
         self.gamma = torch.tensor(gamma, dtype=dtype, device=device).view(-1, 1, 1)
         self.tau = torch.tensor(tau, dtype=dtype, device=device)
         self.opt_actor = PopulationAdam(self.flat_actor, actor_lr, weight_decay, fused)
         self.opt_critic = PopulationAdam(self.flat_critic, critic_lr, weight_decay, fused)
 
-    def losses(self, batch: dict[str, Tensor]) -> tuple[Tensor, Tensor]:
-        """(loss_actor [K], loss_value [K]) of a batch of [K, N, …] tensors."""
+    def losses(self, batch: dict[str, Tensor], moving: list[bool]) -> tuple[Tensor, Tensor]:
+        """(loss_actor [K], loss_value [K]) of a batch of [K, N, …] tensors; `moving`: the
+        agents that update (TD3: the ones that draw their smoothing noise)."""
         obs, action = batch["observation"], batch["action"]
-        pred = self.critic(obs, action).squeeze(-1)
+        pred = self.critic(obs, action).squeeze(-1)  # [K, N] (TD3: [K, nq, N])
         with torch.no_grad():
             next_obs = batch["next_observation"]
-            next_value = self.target_critic(next_obs, self.target_actor(next_obs))
+            next_action = self.target_actor(next_obs)
+            if self.smoothing is not None:
+                next_action = next_action + self.smoothing(next_action, moving)
+            next_value = self.target_critic(next_obs, next_action)
+            if self.smoothing is not None:
+                next_value = next_value.min(1).values  # the smaller of the twin targets
             not_terminated = (~batch[self.terminated_key]).int()
             target = (batch["reward"] + self.gamma * not_terminated * next_value).squeeze(-1)
-        loss_value = distance_loss(pred, target, loss_function=self.loss_function).mean(-1)
-        detached = {name: p.detach() for name, p in self.critic.named_parameters()}
-        q = functional_call(self.critic, detached, (obs, self.actor(obs)))
+        if self.smoothing is None:
+            loss_value = distance_loss(pred, target, loss_function=self.loss_function).mean(-1)
+            detached = {name: p.detach() for name, p in self.critic.named_parameters()}
+            q = functional_call(self.critic, detached, (obs, self.actor(obs)))
+        else:
+            target = target.unsqueeze(1).expand_as(pred)
+            loss_value = distance_loss(pred, target, loss_function=self.loss_function)
+            loss_value = loss_value.sum(1).mean(-1)
+            q = self.critic.first(obs, self.actor(obs))
         loss_actor = (-q.squeeze(-1)).mean(-1)
         return loss_actor, loss_value
 
-    def __call__(self, batch: dict[str, Tensor], mask: Tensor) -> tuple[Tensor, Tensor, Tensor]:
-        """Update the agents in `mask` [K] from `batch`; (loss_actor, loss_value, updated): an
-        agent whose loss is not finite changes nothing (a single run's skipped update)."""
-        loss_actor, loss_value = self.losses(batch)
-        total = loss_actor + loss_value
+    def __call__(
+        self, batch: dict[str, Tensor], mask: Tensor, updates_done: list[int] | None = None
+    ) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+        """Update the agents in `mask` [K] from `batch`, agent k's `updates_done[k]`-th update;
+        (loss_actor, loss_value, updated, with_actor): an agent whose loss is not finite changes
+        nothing (a single run's skipped update); with_actor: the agents whose actor and targets
+        moved (every agent at DDPG's policy delay 1)."""
+        moving = mask.tolist()
+        loss_actor, loss_value = self.losses(batch, moving)
+        done = updates_done if updates_done is not None else [0] * len(moving)
+        with_actor = mask & torch.tensor(
+            [n % self.policy_delay == 0 for n in done], device=mask.device
+        )
+        total = loss_value + torch.where(with_actor, loss_actor, torch.zeros_like(loss_actor))
         updated = mask & torch.isfinite(total)
+        with_actor = with_actor & updated
         self.flat_actor.zero_grad()
         self.flat_critic.zero_grad()
         torch.where(updated, total, torch.zeros_like(total)).sum().backward()
-        moving = updated.tolist()
-        for flat, opt in ((self.flat_critic, self.opt_critic), (self.flat_actor, self.opt_actor)):
+        steps = (
+            (self.flat_critic, self.opt_critic, updated),
+            (self.flat_actor, self.opt_actor, with_actor),
+        )
+        for flat, opt, moved in steps:
             grad = clip_per_agent(flat.grad(), self.grad_clip)
-            opt.step(grad, moving)
+            opt.step(grad, moved.tolist())
         with torch.no_grad():
-            soft_update(self.flat_target_actor, self.flat_actor, self.tau, updated)
-            soft_update(self.flat_target_critic, self.flat_critic, self.tau, updated)
-        return loss_actor.detach(), loss_value.detach(), updated
+            soft_update(self.flat_target_actor, self.flat_actor, self.tau, with_actor)
+            soft_update(self.flat_target_critic, self.flat_critic, self.tau, with_actor)
+        return loss_actor.detach(), loss_value.detach(), updated, with_actor
 
     def state_dict(self) -> dict:
         return {

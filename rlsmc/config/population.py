@@ -73,7 +73,6 @@ def check_population(cfg: DictConfig) -> None:
                 raise ConfigError(f"trainer.{key}: needs trainer.population > 1")
         return
     refusals = {
-        "loss.name": (cfg.loss.name != "ddpg", "populations train DDPG only"),
         "optim.bf16_autocast": (bool(cfg.optim.bf16_autocast), "not with populations"),
     }
     for key, (refused, why) in refusals.items():

@@ -1,4 +1,4 @@
-"""A population: K independent DDPG agents trained in one process (trainer.population = K).
+"""A population: K independent DDPG or TD3 agents trained in one process (trainer.population=K).
 
 Agent k is set up exactly as the single run of its own config (rlsmc/training/population_config
 .py: its seed, per-agent values and run dir <run dir>/agent_<k>/): an `AgentRun` (the Trainer)
@@ -31,6 +31,12 @@ from torchrl.envs import InitTracker, TransformedEnv
 from rlsmc.agent.ensemble import agent_state, stack_networks
 from rlsmc.agent.population_noise import PopulationOU
 from rlsmc.agent.population_replay import FIELDS, PopulationReplay
+from rlsmc.agent.population_td3 import (
+    TargetSmoothing,
+    TwinCritics,
+    loss_critics,
+    write_loss_critics,
+)
 from rlsmc.agent.population_update import PopulationUpdater
 from rlsmc.config.population import check_population, population_size
 from rlsmc.config.schema import validate_config
@@ -84,10 +90,35 @@ class PopulationTrainer:
             # where the single run's loop would start drawing its OU noise
             noise_states.append(torch.get_rng_state())
         self.K, self.B = K, int(cfg.env.batch_size)
+        self.td3 = cfg.loss.name == "td3"
         self.actor = stack_networks([a.agent.actor.module for a in self.agents])
-        self.critic = stack_networks([a.agent.critic.module for a in self.agents])
         self.evaluation = PopulationEvaluation(self.agents, self.actor, self.device)
         per = [a.cfg for a in self.agents]
+        ex = cfg.exploration
+        self.noise = PopulationOU(
+            noise_states,
+            [float(c.exploration.sigma) for c in per],
+            [float(c.exploration.theta) for c in per],
+            ex.dt,
+            ex.eps_init,
+            ex.eps_end,
+            ex.annealing_steps,
+            (K, self.B),
+            self.device,
+        )
+        td3: dict = {}
+        if self.td3:  # each agent's twin critics, TD3Loss's own (population_td3.py)
+            copies = int(cfg.loss.num_qvalue_nets)
+            nets = [
+                n for a in self.agents for n in loss_critics(a.agent.loss, a.agent.critic.module)
+            ]
+            self.critic = TwinCritics(stack_networks(nets), copies)
+            smoothing = TargetSmoothing(
+                self.noise.generators, cfg.loss.policy_noise, cfg.loss.noise_clip
+            )
+            td3 = {"copies": copies, "policy_delay": cfg.loss.policy_delay, "smoothing": smoothing}
+        else:
+            self.critic = stack_networks([a.agent.critic.module for a in self.agents])
         self.updater = PopulationUpdater(
             self.actor,
             self.critic,
@@ -100,22 +131,11 @@ class PopulationTrainer:
             weight_decay=float(cfg.optim.weight_decay),
             grad_clip=cfg.optim.grad_clip,
             fused=bool(cfg.optim.fused),
+            **td3,
         )
         seeds = [int(c.seed) for c in per]
         self.replay = PopulationReplay(
             cfg.buffer.capacity, cfg.buffer.batch_size, seeds, self.device
-        )
-        ex = cfg.exploration
-        self.noise = PopulationOU(
-            noise_states,
-            [float(c.exploration.sigma) for c in per],
-            [float(c.exploration.theta) for c in per],
-            ex.dt,
-            ex.eps_init,
-            ex.eps_end,
-            ex.annealing_steps,
-            (K, self.B),
-            self.device,
         )
         self.env = self._make_env(per)
         self.carrier = self.env.reset()
@@ -208,14 +228,16 @@ class PopulationTrainer:
         if any(warm):
             mask = torch.tensor(warm, device=self.device)
             for _ in range(int(self.cfg.trainer.updates_per_step)):
-                loss_actor, loss_value, updated = self.updater(self.replay.sample(warm), mask)
-                la, lv, up = loss_actor.tolist(), loss_value.tolist(), updated.tolist()
+                done = [a.counters.updates for a in self.agents]
+                out = self.updater(self.replay.sample(warm), mask, done)
+                la, lv, up, with_actor = (t.tolist() for t in out)
                 for k, a in enumerate(self.agents):
                     if not warm[k]:
                         continue
                     if up[k]:
                         a.counters.updates += 1
-                        a.losses.append({"loss_actor": la[k], "loss_value": lv[k]})
+                        actor = {"loss_actor": la[k]} if with_actor[k] else {}
+                        a.losses.append({**actor, "loss_value": lv[k]})
                     else:
                         a.counters.skipped_updates += 1
                         a.losses.append({})
@@ -281,7 +303,13 @@ class PopulationTrainer:
         """Agent k's actor and critic weights into its AgentRun's (single-run) modules."""
         a = self.agents[k].agent
         a.actor.module.load_state_dict(agent_state(self.actor, k))
-        a.critic.module.load_state_dict(agent_state(self.critic, k))
+        if not self.td3:
+            a.critic.module.load_state_dict(agent_state(self.critic, k))
+            return
+        copies = self.critic.copies  # TD3: the loss's critics and targets are the trained ones
+        rows = range(k * copies, (k + 1) * copies)
+        for net, target in ((self.critic, False), (self.updater.target_critic, True)):
+            write_loss_critics(a.loss, [agent_state(net.stacked, r) for r in rows], target)
 
     def checkpoint(self) -> None:
         elapsed = time.perf_counter() - self.agents[0].t_wall0
