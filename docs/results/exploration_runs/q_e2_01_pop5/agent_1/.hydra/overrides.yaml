@@ -1,0 +1,4 @@
+- +exp=robust
+- env.q=[1.0,0.1]
+- trainer.progress=false
+- seed=1

@@ -1,0 +1,4 @@
+- +exp=robust
+- loss=td3
+- env.q=[1.0,0.1]
+- trainer.progress=false
