@@ -181,12 +181,13 @@ def _complete(run_dir: Path) -> bool:
     return all((run_dir / f"agent_{k}" / "metrics.json").is_file() for k in range(3))
 
 
-def test_sigkill_then_resume_matches_uninterrupted(tmp_path):
+@pytest.mark.parametrize("loss", ["ddpg", "td3"])
+def test_sigkill_then_resume_matches_uninterrupted(tmp_path, loss):
     ref = tmp_path / "ref"
-    proc = _train(f"hydra.run.dir={ref}")
+    proc = _train(f"loss={loss}", f"hydra.run.dir={ref}")
     assert proc.wait(timeout=300) == 0, proc.stderr.read()
     run_dir = tmp_path / "run"
-    proc = _train(f"hydra.run.dir={run_dir}")
+    proc = _train(f"loss={loss}", f"hydra.run.dir={run_dir}")
     deadline = time.time() + 120
     while not (run_dir / "population.pt").exists() and time.time() < deadline:
         time.sleep(0.05)
@@ -198,7 +199,8 @@ def test_sigkill_then_resume_matches_uninterrupted(tmp_path):
     while not _complete(run_dir):
         attempts += 1
         assert attempts < 5
-        proc = _train(f"trainer.resume={run_dir}", f"hydra.run.dir={tmp_path / f'r{attempts}'}")
+        resume = [f"trainer.resume={run_dir}", f"hydra.run.dir={tmp_path / f'r{attempts}'}"]
+        proc = _train(f"loss={loss}", *resume)
         assert proc.wait(timeout=300) == 0, proc.stderr.read()
     assert killed
     assert _results(run_dir) == _results(ref)
