@@ -319,3 +319,41 @@ def test_bootstrap_is_reproducible(sweep):
     again = read_csv(report([sweep], reps=100)["report.csv"])
     assert first == again
     assert (np.random.get_state()[1] == state).all()
+
+
+def _suite(grid_median, grid_worst, worse):
+    group = {"median_rms_e1": grid_median, "worst_rms_e1": grid_worst, "worse_than_nominal": 0}
+    overall = {"median_rms_e1": grid_median, "worst_rms_e1": grid_worst, "diverged": 0}
+    return {"test": {"overall": overall | {"worse_than_nominal": worse}, "grid": group}}
+
+
+def test_held_out_suite_columns_with_iqm_by_hand(tmp_path, capsys):
+    root = tmp_path / "recipe"
+    grid = [0.05, 0.01, 0.02, 0.04, 0.03]  # IQM of five: the mean of the middle three, 0.03
+    for seed, g in enumerate(grid):
+        metrics = train_metrics(seed, 0.1, 0.2, 0.3, 10, 5.0)
+        metrics["final"]["suites"] = _suite(g, 10 * g, seed % 2)
+        job(root, f"seed_{seed}", ["+exp=robust", f"seed={seed}"], metrics=metrics, seed=seed)
+    assert main([str(root), "--suite", "test", "--reps", "0"]) == 0
+    row = read_csv(root / "report.csv")[0]
+    assert float(row["test/grid/median_rms_e1_iqm"]) == pytest.approx(0.03)
+    assert float(row["test/grid/median_rms_e1_median"]) == pytest.approx(0.03)
+    assert float(row["test/grid/worst_rms_e1_iqm"]) == pytest.approx(0.3)
+    assert float(row["test/overall/worse_than_nominal_mean"]) == pytest.approx(2 / 5)
+    header = next(csv.reader((root / "runs.csv").open()))
+    suite_cols = [c for c in header if c.startswith("test/")]
+    assert suite_cols == [  # groups in the runs' order, overall last, then the failures
+        "test/grid/median_rms_e1",
+        "test/grid/worst_rms_e1",
+        "test/overall/median_rms_e1",
+        "test/overall/worst_rms_e1",
+        "test/overall/worse_than_nominal",
+        "test/overall/diverged",
+    ]
+    assert "rms_e1/train_start" in header  # the default columns stay
+    capsys.readouterr()
+    assert main([str(root), "--suite", "validation"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "no run reports final.suites.validation" in err
+    cols = "test/grid/p90_rms_e1"
+    assert main([str(root), "--columns", cols, "--reps", "0"]) == 0  # a nameable column

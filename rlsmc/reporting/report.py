@@ -13,7 +13,10 @@ the median, and the interquartile mean with its 95 % stratified-bootstrap confid
 episodes_to_threshold over the runs that reached it with how many did. `--columns` picks other
 per-start metrics (docs/metrics.md; a run without one shows —), `--into FILE:MARKER` also puts
 a per-configuration table (`--into-stat`: mean ± std, IQM [CI] or median) into a file between
-markers (the README's comparison table).
+markers (the README's comparison table). A training run's held-out suite aggregates
+(final.suites) are columns <suite>/<group>/<aggregate>; `--suite NAME` adds that suite's usual
+ones: every group's median and worst RMS e1, and the cases worse than the nominal law and
+diverged over the whole suite.
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ from rlsmc.reporting.runs import (
     DEFAULT_METRICS,
     FIRST_STARTS,
     START_METRICS,
+    SUITE_AGGREGATES,
     Failure,
     Run,
     collect,
@@ -79,6 +83,21 @@ def _columns(runs: Sequence[Run], columns: Sequence[str] | None = None) -> list[
         key=lambda k: (rank.get(k, len(rank)), metric_rank.get(k.split("/")[0], 2), k),
     )
     return head + tail
+
+
+def suite_columns(runs: Sequence[Run], suite: str) -> list[str]:
+    """`suite`'s columns (--suite): each group's median and worst RMS e1 (groups in the order
+    the runs report them; overall last), then overall's failures."""
+    groups: list[str] = []
+    for run in runs:
+        for key in run.values:
+            name, _, rest = key.partition("/")
+            group = rest.partition("/")[0]
+            if name == suite and rest.count("/") == 1 and group not in groups:
+                groups.append(group)
+    groups.sort(key=lambda g: g == "overall")
+    cols = [f"{suite}/{g}/{k}" for g in groups for k in ("median_rms_e1", "worst_rms_e1")]
+    return cols + [f"{suite}/overall/{k}" for k in ("worse_than_nominal", "diverged")]
 
 
 def mean_std(values: Sequence[float]) -> tuple[float, float]:
@@ -280,6 +299,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         + ", ".join(RUN_METRICS),
     )
     parser.add_argument(
+        "--suite",
+        metavar="NAME",
+        help="add the held-out suite NAME's columns (training runs' final.suites.NAME): each "
+        "group's median and worst RMS e1, the cases worse than nominal and diverged",
+    )
+    parser.add_argument(
         "--into",
         metavar="FILE:MARKER",
         help="also put the per-configuration table into FILE between "
@@ -307,8 +332,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     for col in columns or ():
         metric, _, start = col.partition("/")
         known = metric in RUN_METRICS if not start else metric in ("rms_e1", *START_METRICS)
+        known |= col.count("/") == 2 and col.rsplit("/", 1)[1] in SUITE_AGGREGATES
         if not known:
-            return usage_error(f"--columns: {col!r} is not <metric>/<start> or a run metric")
+            return usage_error(
+                f"--columns: {col!r} is not <metric>/<start>, <suite>/<group>/<aggregate> "
+                "or a run metric"
+            )
+
     into = None
     if ns.into:
         try:
@@ -318,6 +348,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     if ns.reps < 0:
         return usage_error(f"--reps {ns.reps}: must be an integer >= 0")
     try:
+        if ns.suite:
+            runs, _, _ = collect(ns.paths)
+            extra = suite_columns(runs, ns.suite)
+            if not any(c in r.values for r in runs for c in extra):
+                return usage_error(f"--suite {ns.suite}: no run reports final.suites.{ns.suite}")
+            columns = (columns or _columns(runs)) + extra
         written = report(ns.paths, ns.out, columns, into, ns.into_stat, ns.reps)
     except ConfigError as err:  # a run dir's file that is not what it should be
         return usage_error(str(err))

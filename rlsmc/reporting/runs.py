@@ -31,6 +31,16 @@ START_METRICS = (
     "reaching_time_sigma",
     "return",
 )
+# A training run's held-out suite aggregates (final.suites.<suite>.<group>) that --columns may
+# name as <suite>/<group>/<aggregate> (docs/evaluation.md), and report.py --suite shows.
+SUITE_AGGREGATES = (
+    "median_rms_e1",
+    "p90_rms_e1",
+    "worst_rms_e1",
+    "frac_below_threshold",
+    "worse_than_nominal",
+    "diverged",
+)
 
 
 @dataclass
@@ -118,6 +128,9 @@ def run_values(metrics: dict) -> dict[str, float | None]:
     if "final" in metrics:
         out["episodes_to_threshold"] = metrics.get("episodes_to_threshold")
         out["wall_time_s"] = metrics.get("wall_time_s")
+        for suite, groups in (metrics["final"].get("suites") or {}).items():
+            for group, agg in groups.items():
+                out |= {f"{suite}/{group}/{k}": agg[k] for k in SUITE_AGGREGATES if k in agg}
     return out
 
 
