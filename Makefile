@@ -80,13 +80,14 @@ results: $(STAMP)
 		hydra.sweep.dir=docs/results/paper_improved 'hydra.sweep.subdir=seed_$${seed}'
 	$(MAKE) --no-print-directory results-robust
 
-# The recommended recipe's 5 seeds (docs/results/robust/), two at a time on this machine's cores,
+# The recommended recipe's 5 seeds (docs/results/robust/agent_<k>/) as one population job
+# (≈ 45 min of one core for the five), with their report over seeds (report.md, --suite test);
 # and the SB3 peers on its training distribution and sample budget (docs/results/peers/): 8
 # copies in one batched env, SB3's default update-to-data ratio (one gradient step per sample).
 results-robust: $(STAMP)
-	$(BIN)/python scripts/train.py -m +exp=robust seed=$(SEEDS) hydra/launcher=local \
-		hydra.launcher.n_jobs=2 trainer.progress=false \
-		hydra.sweep.dir=docs/results/robust 'hydra.sweep.subdir=seed_$${seed}'
+	$(BIN)/python scripts/train.py +exp=robust trainer.population=5 trainer.progress=false \
+		hydra.run.dir=docs/results/robust
+	$(BIN)/python scripts/report.py docs/results/robust --suite test
 
 results-peers: $(STAMP)
 	$(BIN)/python scripts/train_peer.py -m +exp=robust seed=$(SEEDS) peer=td3,sac env.batch_size=8 \

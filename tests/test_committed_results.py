@@ -1,5 +1,5 @@
 """The committed runs still mean what they say: `scripts/evaluate.py controller=policy` on every
-committed seed of docs/results/{paper,paper_improved,robust} reproduces that run's final metrics
+committed seed of docs/results/{paper,paper_improved}/seed_* and robust/agent_* reproduces that run's final metrics
 (RMS e from the training start and from [2, −1]) from its policy file and its own overrides."""
 
 from __future__ import annotations
@@ -13,9 +13,10 @@ from omegaconf import OmegaConf, open_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs" / "results"
-RUNS = sorted([*RESULTS.glob("paper*/seed_*"), *RESULTS.glob("robust/seed_*")])
+RUNS = sorted([*RESULTS.glob("paper*/seed_*"), *RESULTS.glob("robust/agent_*")])
 # seed 0 of each experiment in the default suite, every other seed with -m slow
-CASES = [pytest.param(run, marks=() if run.name == "seed_0" else pytest.mark.slow) for run in RUNS]
+FIRST = ("seed_0", "agent_0")
+CASES = [pytest.param(run, marks=() if run.name in FIRST else pytest.mark.slow) for run in RUNS]
 
 
 @pytest.mark.parametrize("run", CASES, ids=lambda p: f"{p.parent.name}/{p.name}")
@@ -32,8 +33,11 @@ def test_committed_policy_reproduces_its_metrics(run, tmp_path):
         cfg.paths.output_dir = str(tmp_path)
     got = evaluate(cfg)["starts"]
     want = json.loads((run / "metrics.json").read_text())["final"]
+    # A population agent's final metrics come from the stacked actor's batched matmuls
+    # (rlsmc/agent/ensemble.py), a float32 rounding order of their own: ~1e-7 per action.
+    rel = 1e-5 if run.name.startswith("agent_") else 1e-6
     for start in ("train_start", "generalisation"):
-        assert got[start]["rms_e"] == pytest.approx(want[start]["rms_e"], rel=1e-6, abs=1e-9)
+        assert got[start]["rms_e"] == pytest.approx(want[start]["rms_e"], rel=rel, abs=1e-9)
 
 
 def test_every_headline_seed_is_checked():

@@ -5,8 +5,11 @@
 # 1. starts drawn from the operating region [-2, 2]^2 (x_hat0 = x0);
 # 2. the true plant's m, k within ±10 %, c_quad, b within ±20 % of the paper's truth, redrawn
 #    per episode and env copy (the test suite's plants lie outside: m ±15 %, c_quad, b ±30 %);
-# 3. 8 env copies with one update per transition (update-to-data ratio 1);
-# 4. the kept policy is the best periodic evaluation on the validation suite (median, then p90);
+# 3. 8 env copies with one update per transition (update-to-data ratio 1), 1,600 episodes
+#    (112,000 samples; as a population job ≈ 8 min of one core per seed, a single run ≈ 45 min);
+# 4. the reward weighs e2 by 0.1: -e1^2 - 0.1 e2^2 (the reported metric is RMS e1; the far starts'
+#    transients are large in e2) — with 3. the best of the runs in exploration.md (E16-E19);
+# 5. the kept policy is the best periodic evaluation on the validation suite (median, then p90);
 #    the test suite is evaluated once on it (metrics.json: final.suites.test), never selects.
 #    (Selecting by p90 over a validation suite with the region's corners was worse on the test
 #    suite: docs/results/exploration.md, seventh session.)
@@ -20,10 +23,11 @@ env:
   x0_low: [-2.0, -2.0]
   x0_high: [2.0, 2.0]
   batch_size: 8
+  q: [1.0, 0.1]
 uncertainty:
   randomise: {m: [0.72, 0.88], c_quad: [1.76, 2.64], k: [4.95, 6.05], b: [1.2, 1.8]}
 trainer:
-  episodes: 800
+  episodes: 1600
   updates_per_step: 8
   eval_every: 20
   keep: best

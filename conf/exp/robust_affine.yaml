@@ -8,6 +8,9 @@ defaults:
   - _self_
 env:
   features: [e, x, x_hat, ref, u_hat]
+  q: [1.0, 1.0]  # robust's settings before the eighth session, as E8 ran (exploration.md)
+trainer:
+  episodes: 800
 actor:
   hidden: [64, 64]
   linear: 16

@@ -1,0 +1,6 @@
+- +exp=robust
+- env.q=[1.0,0.1]
+- buffer.batch_size=256
+- trainer.warmup_steps=256
+- trainer.population=5
+- trainer.progress=false
