@@ -1,6 +1,7 @@
 """The committed runs still mean what they say: `scripts/evaluate.py controller=policy` on every
-committed seed of docs/results/{paper,paper_improved}/seed_* and robust/agent_* reproduces that run's final metrics
-(RMS e from the training start and from [2, −1]) from its policy file and its own overrides."""
+committed seed of docs/results/{paper,paper_improved}/seed_* and robust/agent_* reproduces that
+run's final metrics (RMS e from the training start and from [2, −1]) from its policy file and its
+own overrides."""
 
 from __future__ import annotations
 
