@@ -13,8 +13,9 @@
 #    the test suite is evaluated once on it (metrics.json: final.suites.test), never selects.
 #    (Selecting by p90 over a validation suite with the region's corners was worse on the test
 #    suite: docs/results/exploration.md, seventh session.)
-# Not here: reference draws (env.reference_draws), which slowed learning several-fold at this
-# budget (exploration.md, E3-E7); the other references of the test suite are extrapolation.
+# Not here: reference draws (env.reference_draws), which stalled learning with the l2 critic loss
+# (exploration.md, E3-E9: heavy-tailed returns); with loss.loss_function=smooth_l1 three of five
+# seeds learn with them at 800 episodes and track other references best (E21) — the next step.
 defaults:
   - plant_base
   - override /uncertainty: randomise
