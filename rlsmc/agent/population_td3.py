@@ -36,13 +36,10 @@ class TwinCritics(nn.Module):
         out = self.stacked(repeat(obs), repeat(action))
         return out.view(K, nq, *out.shape[1:])
 
-    def first(self, obs: Tensor, action: Tensor, detached: bool = True) -> Tensor:
+    def first(self, obs: Tensor, action: Tensor) -> Tensor:
         """Each agent's first critic Q_{k,1} [K, N, 1] (TD3Loss's actor loss reads only it),
         with parameters detached: the actor's loss moves no critic."""
-        params = {
-            name: (p.detach() if detached else p)[:: self.copies]
-            for name, p in self.stacked.named_parameters()
-        }
+        params = {name: p.detach()[:: self.copies] for name, p in self.stacked.named_parameters()}
         return torch.func.functional_call(self.stacked, params, (obs, action))
 
 

@@ -43,7 +43,7 @@ def _frozen_copy(net: nn.Module) -> nn.Module:
 
 class PopulationUpdater:
     """Per agent: a DDPG or TD3 update (critic, actor, soft target update) of the agents in
-    `mask`; `critic` is the stacked critic, or a TwinCritics of `copies` per agent with TD3's
+    `mask`; `critic` is the stacked critic, or a TwinCritics (its `copies` per agent) with TD3's
     `smoothing` and `policy_delay`."""
 
     def __init__(
@@ -59,7 +59,6 @@ class PopulationUpdater:
         weight_decay: float,
         grad_clip: float | None,
         fused: bool = False,
-        copies: int = 1,
         policy_delay: int = 1,
         smoothing: TargetSmoothing | None = None,
     ) -> None:
@@ -67,6 +66,7 @@ class PopulationUpdater:
         self.smoothing, self.policy_delay = smoothing, int(policy_delay)
         self.loss_function, self.terminated_key = loss_function, terminated_key
         self.grad_clip = None if grad_clip is None else float(grad_clip)
+        copies = getattr(critic, "copies", 1)  # TwinCritics: one Adam row per agent's copies
         self.flat_actor, self.flat_critic = FlatParams([actor]), FlatParams([critic], copies)
         # The targets start as copies of the networks (DDPGLoss's delayed parameters).
         self.target_actor, self.target_critic = _frozen_copy(actor), _frozen_copy(critic)
@@ -78,9 +78,12 @@ class PopulationUpdater:
         self.opt_actor = PopulationAdam(self.flat_actor, actor_lr, weight_decay, fused)
         self.opt_critic = PopulationAdam(self.flat_critic, critic_lr, weight_decay, fused)
 
-    def losses(self, batch: dict[str, Tensor], moving: list[bool]) -> tuple[Tensor, Tensor]:
+    def losses(
+        self, batch: dict[str, Tensor], moving: list[bool], with_actor: bool = True
+    ) -> tuple[Tensor | None, Tensor]:
         """(loss_actor [K], loss_value [K]) of a batch of [K, N, …] tensors; `moving`: the
-        agents that update (TD3: the ones that draw their smoothing noise)."""
+        agents that update (TD3: the ones that draw their smoothing noise); loss_actor None
+        without `with_actor` (no agent's actor moves at this update)."""
         obs, action = batch["observation"], batch["action"]
         pred = self.critic(obs, action).squeeze(-1)  # [K, N] (TD3: [K, nq, N])
         with torch.no_grad():
@@ -95,30 +98,37 @@ class PopulationUpdater:
             target = (batch["reward"] + self.gamma * not_terminated * next_value).squeeze(-1)
         if self.smoothing is None:
             loss_value = distance_loss(pred, target, loss_function=self.loss_function).mean(-1)
-            detached = {name: p.detach() for name, p in self.critic.named_parameters()}
-            q = functional_call(self.critic, detached, (obs, self.actor(obs)))
         else:
             target = target.unsqueeze(1).expand_as(pred)
             loss_value = distance_loss(pred, target, loss_function=self.loss_function)
             loss_value = loss_value.sum(1).mean(-1)
+        if not with_actor:
+            return None, loss_value
+        if self.smoothing is None:
+            detached = {name: p.detach() for name, p in self.critic.named_parameters()}
+            q = functional_call(self.critic, detached, (obs, self.actor(obs)))
+        else:
             q = self.critic.first(obs, self.actor(obs))
-        loss_actor = (-q.squeeze(-1)).mean(-1)
-        return loss_actor, loss_value
+        return (-q.squeeze(-1)).mean(-1), loss_value
 
     def __call__(
-        self, batch: dict[str, Tensor], mask: Tensor, updates_done: list[int] | None = None
+        self, batch: dict[str, Tensor], mask: Tensor, updates_done: list[int]
     ) -> tuple[Tensor, Tensor, Tensor, Tensor]:
         """Update the agents in `mask` [K] from `batch`, agent k's `updates_done[k]`-th update;
         (loss_actor, loss_value, updated, with_actor): an agent whose loss is not finite changes
         nothing (a single run's skipped update); with_actor: the agents whose actor and targets
-        moved (every agent at DDPG's policy delay 1)."""
+        moved (every agent at DDPG's policy delay 1); loss_actor is NaN where no actor loss was
+        computed (no agent's actor moved at this update)."""
         moving = mask.tolist()
-        loss_actor, loss_value = self.losses(batch, moving)
-        done = updates_done if updates_done is not None else [0] * len(moving)
         with_actor = mask & torch.tensor(
-            [n % self.policy_delay == 0 for n in done], device=mask.device
+            [n % self.policy_delay == 0 for n in updates_done], device=mask.device
         )
-        total = loss_value + torch.where(with_actor, loss_actor, torch.zeros_like(loss_actor))
+        loss_actor, loss_value = self.losses(batch, moving, bool(with_actor.any()))
+        if loss_actor is None:
+            loss_actor = torch.full_like(loss_value, float("nan"))
+            total = loss_value
+        else:
+            total = loss_value + torch.where(with_actor, loss_actor, torch.zeros_like(loss_actor))
         updated = mask & torch.isfinite(total)
         with_actor = with_actor & updated
         self.flat_actor.zero_grad()

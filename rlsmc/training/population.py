@@ -116,7 +116,7 @@ class PopulationTrainer:
             smoothing = TargetSmoothing(
                 self.noise.generators, cfg.loss.policy_noise, cfg.loss.noise_clip
             )
-            td3 = {"copies": copies, "policy_delay": cfg.loss.policy_delay, "smoothing": smoothing}
+            td3 = {"policy_delay": cfg.loss.policy_delay, "smoothing": smoothing}
         else:
             self.critic = stack_networks([a.agent.critic.module for a in self.agents])
         self.updater = PopulationUpdater(
