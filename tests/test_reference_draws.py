@@ -103,11 +103,31 @@ def test_a_partial_reset_redraws_only_the_reset_copies():
         ({"sine": {"weight": 0}}, r"env\.reference_draws\.sine\.weight=0"),
         ({"smooth_step": {"width": [0, 1]}}, r"env\.reference_draws\.smooth_step\.width"),
         ({"sum_of_sines": {}}, r"env\.reference_draws\.sum_of_sines"),
+        ({"design": {"omega": [1, 2]}}, r"env\.reference_draws\.design\.omega: .* only a weight"),
+        ({"design": {"weight": -1}}, r"env\.reference_draws\.design\.weight=-1"),
     ],
 )
 def test_bad_draws_name_the_key(node, key):
     with pytest.raises(ConfigError, match=key):
         make_reference_family(node, Sine())
+
+
+def test_design_member_is_the_run_reference_at_its_weight():
+    """`design` draws the run's own reference unchanged, with probability weight / Σ weights;
+    the other members still draw from their ranges."""
+    run = Sine(amplitude=1.0, omega=1.0, phase=0.0, offset=-1.0)  # the paper's y = sin t − 1
+    family = make_reference_family(
+        {"design": {"weight": 3.0}, "sine": {"amplitude": [0.5, 1.5], "omega": [0.5, 2.0]}}, run
+    )
+    draws = family.draw(4000, torch.Generator().manual_seed(0), torch.float64)
+    design = draws[:, 0] == 0
+    assert abs(design.double().mean().item() - 0.75) < 0.03
+    reference = family.reference(draws)
+    t = torch.linspace(0.0, 7.0, 4000, dtype=torch.float64)
+    got = reference.derivatives(t, 2)
+    expected = torch.stack([torch.sin(t) - 1.0, torch.cos(t), -torch.sin(t)], dim=-1)
+    assert torch.allclose(got[design], expected[design], atol=1e-12)
+    assert not torch.allclose(got[~design], expected[~design], atol=1e-3)
 
 
 def test_training_with_drawn_references_records_them_in_policy_json(tmp_path):

@@ -9,6 +9,8 @@ The node maps reference classes (rlsmc.dynamics.reference.REFERENCES) to their d
 A copy's class is drawn with probability weight / Σ weights (weight defaults to 1), then every
 [low, high] field uniformly; a number fixes a field; a field not given keeps the run's reference
 value when it is of that class, else the class's default. Only scalar fields can be drawn.
+`design: {weight: w}` is the run's own reference, unchanged (it takes no fields): a share of the
+copies keeps the trajectory the method is designed for while the rest see the family.
 
 A draw is one row of floats: [class index, the fields of every class in order] (a copy carries
 every class's fields so that one Mixture evaluates them all), so the draws travel in the env's
@@ -26,6 +28,9 @@ from torch import Tensor
 
 from rlsmc.dynamics.reference import REFERENCES, Mixture, Reference
 from rlsmc.runtime.errors import ConfigError
+
+
+DESIGN = "design"  # the run's own reference, as a member of the family
 
 
 @dataclasses.dataclass(frozen=True)
@@ -84,11 +89,16 @@ def make_reference_family(node, run_reference: Reference) -> ReferenceFamily:
         raise ConfigError(f"{where}={node!r}: must map reference names to their draws")
     classes, weights, fields, values = [], [], [], []
     for name, spec in node.items():
-        if name not in REFERENCES:
-            raise ConfigError(f"{where}.{name}: unknown reference (known: {', '.join(REFERENCES)})")
+        if name != DESIGN and name not in REFERENCES:
+            known = ", ".join((*REFERENCES, DESIGN))
+            raise ConfigError(f"{where}.{name}: unknown reference (known: {known})")
         spec = dict(spec or {})
-        cls = REFERENCES[name]
+        cls = type(run_reference) if name == DESIGN else REFERENCES[name]
         weight = spec.pop("weight", 1.0)
+        if name == DESIGN and spec:
+            raise ConfigError(
+                f"{where}.{DESIGN}.{next(iter(spec))}: the run's own reference takes only a weight"
+            )
         if isinstance(weight, bool) or not isinstance(weight, int | float) or not weight > 0:
             raise ConfigError(f"{where}.{name}.weight={weight!r}: must be a number > 0")
         base = _base(cls, run_reference, f"{where}.{name}")
