@@ -72,7 +72,8 @@ def torch_forward(weights: dict, net: dict):
     """The actor of policy.json "network": the trunk's Linear layers in order (trunk.0.<i>: the
     hidden layers, each followed by ReLU; trunk.1, trunk.2: linear), then for SMCActor the SMC
     head u1 = −r − μ·sign(σ), μ = mu_scale·squash(μ_raw), σ = Σ surface_i · obs[e_index_i];
-    SMCAffineActor: the trunk reads obs[trunk_index] and u1 = −r0 − ρ·û − μ·sign(σ) with
+    with a "trunk_index" (SMCAffineActor; SMCActor with actor.inputs) the trunk reads
+    obs[trunk_index] only. SMCAffineActor: u1 = −r0 − ρ·û − μ·sign(σ) with
     ρ = gain_scale·tanh(ρ_raw), û = obs[u_hat_index]."""
     import torch
     import torch.nn.functional as F
@@ -85,7 +86,7 @@ def torch_forward(weights: dict, net: dict):
     affine = net["class"] == "SMCAffineActor"
 
     def forward(obs):
-        h = obs.index_select(-1, weights["trunk_index"]) if affine else obs
+        h = obs.index_select(-1, weights["trunk_index"]) if "trunk_index" in net else obs
         for name in layers:
             h = F.linear(h, weights[f"{name}.weight"], weights[f"{name}.bias"])
             if name.startswith("trunk.0."):

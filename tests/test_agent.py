@@ -158,6 +158,29 @@ def test_make_actor_places_the_affine_columns(make_cfg):
     assert actor(td["observation"]).shape == (1, 1)
 
 
+def test_smc_head_trunk_reads_only_its_inputs():
+    """actor.inputs: the trunk sees the chosen columns (here not t, column 3), σ still the
+    error columns; the output equals a whole-observation actor's on those columns alone."""
+    picked = SMCActor(4, [0, 1], [1.0, 0.5], [16, 16], 8, "tanh", 1.0, trunk_index=[0, 1, 2])
+    plain = SMCActor(3, [0, 1], [1.0, 0.5], [16, 16], 8, "tanh", 1.0)
+    plain.trunk.load_state_dict(picked.trunk.state_dict())
+    obs = torch.randn(64, 4)
+    other = obs.clone()
+    other[:, 3] = 100.0  # t: not read
+    torch.testing.assert_close(picked(other), picked(obs), rtol=0, atol=0)
+    torch.testing.assert_close(picked(obs), plain(obs[:, :3]), rtol=0, atol=0)
+    assert picked.spec["trunk_index"] == [0, 1, 2] and "trunk_index" not in plain.spec
+
+
+def test_make_actor_places_the_smc_head_inputs(make_cfg):
+    cfg = make_cfg("+exp=smoke", "env.features=[e,x,t]", "actor.inputs=[e,x]")
+    physics = make_physics(cfg)
+    env = make_env(cfg.env, make_loop(cfg, physics))
+    actor = make_actor(cfg.actor, env, physics.smc.a.tolist(), list(cfg.env.features)).module
+    assert actor.spec["trunk_index"] == [0, 1, 2, 3] and actor.trunk[0][0].in_features == 4
+    assert actor(env.reset()["observation"]).shape == (1, 1)
+
+
 def test_critic_reads_only_its_inputs(make_cfg):
     cfg = make_cfg("+exp=smoke", "env.features=[e,x,u_hat]", "critic.inputs=[e,x]")
     physics = make_physics(cfg)

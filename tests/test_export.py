@@ -84,6 +84,7 @@ def _script(*args: str) -> subprocess.CompletedProcess:
 TRAINED = {  # actor -> its overrides
     "smc_head": ["env.features=[e,x,x_hat,ref,t]"],
     "smc_affine": ["actor=smc_affine", "env.features=[e,x,x_hat,ref,t,u_hat]"],
+    "smc_head_inputs": ["env.features=[e,x,x_hat,ref,t]", "actor.inputs=[e,x,x_hat,ref]"],
 }
 
 

@@ -69,6 +69,7 @@ BAD_TRAIN = [
     (["actor.name=transformer"], "actor.name='transformer'", "one of smc_head, smc_affine, mlp"),
     (["actor=smc_affine"], "actor.name=smc_affine", "lacks 'u_hat'"),
     (["actor=smc_affine", "env.features=[e,u_hat]"], "actor.inputs=['e', 'x']", "lacks 'x'"),
+    (["actor.inputs=[e,t]"], "actor.inputs=['e', 't']", "lacks 't'"),
     (["actor=smc_affine", "actor.gain_scale=0"], "actor.gain_scale=0", "must be > 0"),
     (["critic.inputs=[e,x]"], "critic.inputs=['e', 'x']", "lacks 'x'"),
     (["critic.inputs=[y]"], "critic.inputs=['y']", "one of e, x"),

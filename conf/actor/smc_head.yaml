@@ -6,3 +6,4 @@ hidden: [512, 512, 512]
 linear: 64
 squash: tanh           # tanh (mu in (-s, s): sign of g unknown) | sigmoid (mu in (0, s))
 mu_scale: 1.0
+inputs: null           # the features of env.features the trunk reads (null: all; σ reads e)

@@ -83,8 +83,19 @@ def make_actor(
                 float(cfg.gain_scale),
             )
         else:
+            trunk_index = None
+            if cfg.get("inputs") is not None:
+                _require(features, list(cfg.inputs), f"actor.inputs={list(cfg.inputs)}", "trunk")
+                trunk_index = feature_columns(features, order, list(cfg.inputs))
             net = SMCActor(
-                _obs_dim(env), e_index, surface, hidden, linear, cfg.squash, float(cfg.mu_scale)
+                _obs_dim(env),
+                e_index,
+                surface,
+                hidden,
+                linear,
+                cfg.squash,
+                float(cfg.mu_scale),
+                trunk_index=trunk_index,
             )
     return TensorDictModule(net, in_keys=["observation"], out_keys=["action"])
 

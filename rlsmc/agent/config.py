@@ -23,10 +23,12 @@ class MLPActorConfig:
 
 @node
 class SMCHeadActorConfig(MLPActorConfig):
-    """actor=smc_head (paper Fig. 1): the trunk, then u1 = -r - mu*sign(sigma)."""
+    """actor=smc_head (paper Fig. 1): the trunk, then u1 = -r - mu*sign(sigma); the trunk
+    reads the features `inputs` of env.features (null: the whole observation)."""
 
     squash: str = key(one_of(SQUASHES))
     mu_scale: float = key(gt(0))
+    inputs: list[str] | None = key(each(one_of(FEATURES)), default=None)
 
 
 @node

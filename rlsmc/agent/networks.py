@@ -45,7 +45,10 @@ class SMCHead(nn.Module):
 
 
 class SMCActor(nn.Module):
-    """obs → 3×512 ReLU → 64 linear → 2 → SMC head; σ = Σ a_i e_i from the observed error."""
+    """obs → 3×512 ReLU → 64 linear → 2 → SMC head; σ = Σ a_i e_i from the observed error.
+
+    `trunk_index` (actor.inputs): the observation columns the trunk reads (None: all), e.g. to
+    keep t, which only the critic's finite-horizon value needs, out of the policy."""
 
     outputs = 2  # the trunk's: r, μ_raw
 
@@ -59,8 +62,11 @@ class SMCActor(nn.Module):
         squash: str,
         mu_scale: float,
         trunk_width: int | None = None,
+        trunk_index: Sequence[int] | None = None,
     ) -> None:
         super().__init__()
+        if trunk_index is not None:
+            trunk_width = len(trunk_index)
         width = obs_dim if trunk_width is None else trunk_width  # what the trunk reads
         self.trunk = nn.Sequential(
             mlp([width, *hidden], last_activation=True),
@@ -80,12 +86,17 @@ class SMCActor(nn.Module):
             "squash": str(squash),
             "mu_scale": float(mu_scale),
         }
+        self.selects = trunk_index is not None
+        if self.selects:
+            self.register_buffer("trunk_index", torch.tensor(list(trunk_index), dtype=torch.long))
+            self.spec["trunk_index"] = [int(i) for i in trunk_index]
 
     def sigma(self, obs: Tensor) -> Tensor:
         return (obs.index_select(-1, self.e_index) * self.surface).sum(-1, keepdim=True)
 
     def forward(self, obs: Tensor) -> Tensor:
-        return self.head(self.trunk(obs), self.sigma(obs))
+        seen = obs.index_select(-1, self.trunk_index) if self.selects else obs
+        return self.head(self.trunk(seen), self.sigma(obs))
 
 
 class SMCAffineActor(SMCActor):

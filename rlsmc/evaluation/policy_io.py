@@ -56,6 +56,8 @@ SPEC = {
     "MLPActor": {"obs_dim": "width", "hidden": "widths", "linear": "width"},
     "SequentialActor": {"obs_dim": "width", "layers": "layers", "low": "number", "high": "number"},
 }
+# Arguments a class takes only when set (SMCActor: actor.inputs).
+OPTIONAL_SPEC = {"SMCActor": {"trunk_index": "indices"}}
 assert set(SPEC) == set(ACTOR_CLASSES)
 
 
@@ -174,6 +176,8 @@ def _rebuild(meta: dict, weights: Any) -> torch.nn.Module:
     if not isinstance(spec, dict) or spec.get("class") not in SPEC:
         raise ValueError(f"network.class: must be one of {', '.join(SPEC)}")
     kinds = SPEC[spec["class"]]
+    optional = {k: v for k, v in OPTIONAL_SPEC.get(spec["class"], {}).items() if k in spec}
+    kinds = kinds | optional
     given = set(spec) - {"class"}
     if given != set(kinds):
         other = sorted(given ^ set(kinds))[0]
