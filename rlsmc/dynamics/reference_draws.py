@@ -29,7 +29,6 @@ from torch import Tensor
 from rlsmc.dynamics.reference import REFERENCES, Mixture, Reference
 from rlsmc.runtime.errors import ConfigError
 
-
 DESIGN = "design"  # the run's own reference, as a member of the family
 
 
