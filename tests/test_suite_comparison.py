@@ -14,6 +14,7 @@ import pytest
 import yaml
 
 from rlsmc.reporting import suite_comparison as sc
+from rlsmc.reporting import suite_entries as se
 from rlsmc.reporting.markers import write_between_markers
 from tests.test_aggregate import numpy_bootstrap
 
@@ -157,14 +158,14 @@ def test_evaluation_commands(tmp_path):
         overrides=["+exp=paper_improved", "peer=td3", "seed=3", "trainer.progress=False",
                    "hydra.job.chdir=false", "+peer.kwargs.learning_starts=10", "env.batch_size=8"],
     )  # fmt: skip
-    assert sc.run_overrides(d) == ["+exp=paper_improved", "env.batch_size=8"]
-    cmd = sc.policy_command(d, "test", tmp_path / "eval")
+    assert se.run_overrides(d) == ["+exp=paper_improved", "env.batch_size=8"]
+    cmd = se.policy_command(d, "test", tmp_path / "eval")
     assert cmd[1].endswith("scripts/evaluate.py")
     assert cmd[2:] == ["+exp=paper_improved", "env.batch_size=8", "suite=test",
                        "controller=policy", f"policy.run_dir={d.resolve()}",
                        f"hydra.run.dir={tmp_path / 'eval'}"]  # fmt: skip
-    law = sc.Entry("n", controller="oracle", dir="x", overrides=["+exp=paper"])
-    assert sc.law_command(law, "test", tmp_path)[2:] == [
+    law = se.Entry("n", controller="oracle", dir="x", overrides=["+exp=paper"])
+    assert se.law_command(law, "test", tmp_path)[2:] == [
         "+exp=paper", "suite=test", "controller=oracle", f"hydra.run.dir={tmp_path.resolve()}"
     ]  # fmt: skip
 
@@ -186,7 +187,7 @@ def test_a_missing_report_is_evaluated_and_copied_into_the_run(results, monkeypa
         (out / "metrics.json").write_text("{}")  # the run's own metrics are not replaced
         return None
 
-    monkeypatch.setattr(sc, "_run", fake_run)
+    monkeypatch.setattr(se, "_run", fake_run)
     cmp = sc.compare("list.yaml", root, evaluate=True, reps=0)
     assert len(calls) == 1 and f"policy.run_dir={run.resolve()}" in calls[0]
     assert sorted(p.name for p in run.iterdir()) == [
