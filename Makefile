@@ -36,10 +36,12 @@ format: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks.envstep $(ARGS)
 
-# The required ablations (docs/sweeps.md): each a Hydra sweep over its values x seeds 0,1,2 on
-# paper_improved, run in parallel on this machine's cores (hydra/launcher=local), into
-# docs/results/ablations/<name>/ with the nominal SMC alone at each grid point in <name>/nominal/,
-# then report.py's tables: docs/results/ablations/<name>.md.
+# The required ablations (docs/sweeps.md), as population jobs (issue 15): q_u as ONE 12-agent job
+# (+exp=ablate_qu_population: its 4 values x seeds 0, 1, 2), each other ablation as a Hydra sweep
+# over its values of 3-agent populations (seed=0 trainer.population=3: seeds 0, 1, 2 in one
+# process; hydra/launcher=local runs JOBS of them at a time), into docs/results/ablations/<name>/
+# (agent_<k>/ dirs, each exactly a single run's), with the nominal SMC alone at each grid point in
+# <name>/nominal/, then report.py's tables: docs/results/ablations/<name>.md.
 # Budget and parallelism: make ablations EPISODES=20 JOBS=2 (empty: the experiment's own values).
 # `make ablation-tables` rewrites the tables (and those in docs/results/ablations/README.md)
 # from the runs already there.
@@ -50,12 +52,18 @@ JOBS ?=
 ABLATION_COLUMNS ?= rms_e1/train_start,rms_e1/generalisation,rms_track/train_start,max_abs_e1/train_start,tv_u/train_start,effort_u/train_start,episodes_to_threshold,wall_time_s
 ablations: $(STAMP)
 	@status=0; for name in $(ABLATIONS); do \
-		$(BIN)/python scripts/train.py -m +exp=ablate_$$name hydra/launcher=local \
-			trainer.progress=false $(if $(EPISODES),trainer.episodes=$(EPISODES)) \
-			$(if $(JOBS),hydra.launcher.n_jobs=$(JOBS)) \
-			hydra.sweep.dir=docs/results/ablations/$$name $(ARGS) || status=1; \
+		dir=docs/results/ablations/$$name; \
+		if [ $$name = qu ]; then \
+			$(BIN)/python scripts/train.py +exp=ablate_qu_population trainer.progress=false \
+				$(if $(EPISODES),trainer.episodes=$(EPISODES)) hydra.run.dir=$$dir $(ARGS) || status=1; \
+		else \
+			$(BIN)/python scripts/train.py -m +exp=ablate_$$name seed=0 trainer.population=3 \
+				hydra/launcher=local trainer.progress=false \
+				$(if $(EPISODES),trainer.episodes=$(EPISODES)) \
+				$(if $(JOBS),hydra.launcher.n_jobs=$(JOBS)) hydra.sweep.dir=$$dir $(ARGS) || status=1; \
+		fi; \
 		$(BIN)/python scripts/evaluate.py -m +exp=ablate_$$name controller=nominal seed=0 \
-			hydra.sweep.dir=docs/results/ablations/$$name/nominal || status=1; \
+			hydra.sweep.dir=$$dir/nominal || status=1; \
 	done; $(MAKE) --no-print-directory ablation-tables || status=1; exit $$status
 
 ablation-tables: $(STAMP)
