@@ -181,13 +181,17 @@ def _complete(run_dir: Path) -> bool:
     return all((run_dir / f"agent_{k}" / "metrics.json").is_file() for k in range(3))
 
 
-@pytest.mark.parametrize("loss", ["ddpg", "td3"])
+@pytest.mark.parametrize(
+    "loss",
+    ["ddpg", "td3", "ddpg optim.lr_decay_to=0.1"],  # the last: rates set again after restore
+)
 def test_sigkill_then_resume_matches_uninterrupted(tmp_path, loss):
+    loss, *extra = loss.split()
     ref = tmp_path / "ref"
-    proc = _train(f"loss={loss}", f"hydra.run.dir={ref}")
+    proc = _train(f"loss={loss}", *extra, f"hydra.run.dir={ref}")
     assert proc.wait(timeout=300) == 0, proc.stderr.read()
     run_dir = tmp_path / "run"
-    proc = _train(f"loss={loss}", f"hydra.run.dir={run_dir}")
+    proc = _train(f"loss={loss}", *extra, f"hydra.run.dir={run_dir}")
     deadline = time.time() + 120
     while not (run_dir / "population.pt").exists() and time.time() < deadline:
         time.sleep(0.05)
@@ -200,7 +204,7 @@ def test_sigkill_then_resume_matches_uninterrupted(tmp_path, loss):
         attempts += 1
         assert attempts < 5
         resume = [f"trainer.resume={run_dir}", f"hydra.run.dir={tmp_path / f'r{attempts}'}"]
-        proc = _train(f"loss={loss}", *resume)
+        proc = _train(f"loss={loss}", *extra, *resume)
         assert proc.wait(timeout=300) == 0, proc.stderr.read()
     assert killed
     assert _results(run_dir) == _results(ref)

@@ -4,7 +4,7 @@ rlsmc/agent/components.py. The actor and loss groups are one registry each: name
 
 from __future__ import annotations
 
-from rlsmc.runtime.keys import Options, each, ge, ge_key, gt, key, node, one_of, within
+from rlsmc.runtime.keys import Options, each, ge, ge_key, gt, key, lt, node, one_of, within
 from rlsmc.sim.observation import FEATURES
 
 SQUASHES = ("tanh", "sigmoid")
@@ -103,3 +103,6 @@ class OptimConfig:
     grad_clip: float | None = key(gt(0))
     fused: bool
     bf16_autocast: bool
+    # linear decay of both rates to lr_decay_to x after lr_decay_from x trainer.episodes
+    lr_decay_to: float = key(within(0, 1), default=1.0)
+    lr_decay_from: float = key(ge(0), lt(1), default=0.5)

@@ -29,6 +29,7 @@ from tensordict import TensorDictBase
 from torchrl.envs import InitTracker, TransformedEnv
 
 from rlsmc.agent.ensemble import agent_state, stack_networks
+from rlsmc.agent.lr_schedule import decays
 from rlsmc.agent.population_noise import PopulationOU
 from rlsmc.agent.population_replay import FIELDS, PopulationReplay
 from rlsmc.agent.population_td3 import (
@@ -141,6 +142,8 @@ class PopulationTrainer:
         self.carrier = self.env.reset()
         if resume is not None:
             self.carrier = restore_population(resume, self)
+            for k in range(K):
+                self.apply_lr_schedule(k)
         self.times = {"env": 0.0, "update": 0.0, "eval": 0.0}
         write_json(self.out / MARKER, self.summary())
 
@@ -263,6 +266,7 @@ class PopulationTrainer:
             a.prefetch = lambda k=k: rollouts(k)
             for copy in done[k].nonzero().reshape(-1).tolist():
                 a.end_episode(agent_td, copy, self._stored[k])
+                self.apply_lr_schedule(k)
                 if a.finished():
                     break
                 a.evaluate_periodically()  # its time counts in the shared times["eval"]
@@ -297,6 +301,16 @@ class PopulationTrainer:
             FinalRollouts(last[k], kept[k] if has_best[k] else None, reports[k], evaluators)
             for k in range(K)
         ]
+
+    def apply_lr_schedule(self, k: int) -> None:
+        """Agent k's rows of the population's optimizers at its single run's rates (its own
+        episodes and configured rates: Trainer.lr_scale)."""
+        a = self.agents[k]
+        if not decays(a.cfg.optim):
+            return
+        scale = a.lr_scale()
+        self.updater.opt_actor.lr[k] = float(a.cfg.optim.actor_lr) * scale
+        self.updater.opt_critic.lr[k] = float(a.cfg.optim.critic_lr) * scale
 
     # -- agents' weights, checkpoint ------------------------------------------------------------
     def sync(self, k: int) -> None:

@@ -22,6 +22,7 @@ from torchrl.envs import InitTracker, TransformedEnv
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from rlsmc.agent.factory import STORED_KEYS, build_agent
+from rlsmc.agent.lr_schedule import decays, lr_factor
 from rlsmc.agent.update import replay_update
 from rlsmc.config.population import check_population
 from rlsmc.config.schema import validate_config
@@ -103,6 +104,7 @@ class Trainer:
                 resume, self.agent, self.env, self.counters, cfg.trainer.resume
             )
             self.best.update(resume["best"])
+            self.apply_lr_schedule()
         purge = self.counters.env_steps if resume else resumed_at
         self.logger = Logger(cfg.logger, self.out, purge_step=purge)
         if resume is None and resumed_at is None:
@@ -191,11 +193,32 @@ class Trainer:
             if kept:
                 scalars[f"train/{key}"] = float(np.mean(kept))
         self.losses.clear()
+        if decays(self.cfg.optim):
+            self.apply_lr_schedule()
+            scalars["train/lr_factor"] = self.lr_scale()
         elapsed = time.perf_counter() - self.t_wall0
         scalars.update(time_scalars(self.times, c, elapsed))
         self.logger.scalars(scalars, c.env_steps)
         self.progress.update(1)
         self.progress.set_postfix(ret=f"{ep_return:.3g}")
+
+    def lr_scale(self) -> float:
+        """The learning rates' multiplier after the episodes ended so far (optim.lr_decay_*)."""
+        o = self.cfg.optim
+        total = int(self.cfg.trainer.episodes)
+        return lr_factor(
+            self.counters.episodes, total, float(o.lr_decay_from), float(o.lr_decay_to)
+        )
+
+    def apply_lr_schedule(self) -> None:
+        """Both optimizers' rates: the configured ones times lr_scale() (untouched without a
+        decay, so the default run stays bit for bit what it was)."""
+        if not decays(self.cfg.optim):
+            return
+        up, o, scale = self.agent.updater, self.cfg.optim, self.lr_scale()
+        for opt, base in ((up.opt_actor, o.actor_lr), (up.opt_critic, o.critic_lr)):
+            for group in opt.param_groups:
+                group["lr"] = float(base) * scale
 
     def evaluate_periodically(self) -> None:
         every = int(self.cfg.trainer.eval_every)
