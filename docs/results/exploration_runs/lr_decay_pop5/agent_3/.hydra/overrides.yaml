@@ -1,0 +1,5 @@
+- +exp=robust
+- optim.lr_decay_to=0.1
+- optim.lr_decay_from=0.5
+- trainer.progress=false
+- seed=3
