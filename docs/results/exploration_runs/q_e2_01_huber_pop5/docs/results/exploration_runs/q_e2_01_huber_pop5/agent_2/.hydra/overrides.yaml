@@ -1,5 +1,0 @@
-- +exp=robust
-- env.q=[1.0,0.1]
-- loss.loss_function=smooth_l1
-- trainer.progress=false
-- seed=2
