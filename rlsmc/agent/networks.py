@@ -61,13 +61,10 @@ class SMCActor(nn.Module):
         linear: int,
         squash: str,
         mu_scale: float,
-        trunk_width: int | None = None,
         trunk_index: Sequence[int] | None = None,
     ) -> None:
         super().__init__()
-        if trunk_index is not None:
-            trunk_width = len(trunk_index)
-        width = obs_dim if trunk_width is None else trunk_width  # what the trunk reads
+        width = obs_dim if trunk_index is None else len(trunk_index)  # what the trunk reads
         self.trunk = nn.Sequential(
             mlp([width, *hidden], last_activation=True),
             nn.Linear(hidden[-1] if hidden else width, linear),  # the 64-unit linear layer
@@ -94,9 +91,11 @@ class SMCActor(nn.Module):
     def sigma(self, obs: Tensor) -> Tensor:
         return (obs.index_select(-1, self.e_index) * self.surface).sum(-1, keepdim=True)
 
+    def trunk_input(self, obs: Tensor) -> Tensor:
+        return obs.index_select(-1, self.trunk_index) if self.selects else obs
+
     def forward(self, obs: Tensor) -> Tensor:
-        seen = obs.index_select(-1, self.trunk_index) if self.selects else obs
-        return self.head(self.trunk(seen), self.sigma(obs))
+        return self.head(self.trunk(self.trunk_input(obs)), self.sigma(obs))
 
 
 class SMCAffineActor(SMCActor):
@@ -123,15 +122,14 @@ class SMCAffineActor(SMCActor):
         mu_scale: float,
         gain_scale: float,
     ) -> None:
-        width = len(trunk_index)
-        super().__init__(obs_dim, e_index, surface, hidden, linear, squash, mu_scale, width)
+        super().__init__(
+            obs_dim, e_index, surface, hidden, linear, squash, mu_scale, trunk_index=trunk_index
+        )
         self.gain_scale = float(gain_scale)
         self.register_buffer("u_hat_index", torch.tensor(list(u_hat_index), dtype=torch.long))
-        self.register_buffer("trunk_index", torch.tensor(list(trunk_index), dtype=torch.long))
         self.spec |= {
             "class": "SMCAffineActor",
             "u_hat_index": [int(i) for i in u_hat_index],
-            "trunk_index": [int(i) for i in trunk_index],
             "gain_scale": float(gain_scale),
         }
 
@@ -139,7 +137,7 @@ class SMCAffineActor(SMCActor):
         return self.gain_scale * torch.tanh(raw[..., 2:3])
 
     def forward(self, obs: Tensor) -> Tensor:
-        raw = self.trunk(obs.index_select(-1, self.trunk_index))
+        raw = self.trunk(self.trunk_input(obs))
         u_hat = obs.index_select(-1, self.u_hat_index)
         return self.head(raw[..., 0:2], self.sigma(obs)) - self.gain(raw) * u_hat
 

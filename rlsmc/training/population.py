@@ -304,13 +304,10 @@ class PopulationTrainer:
 
     def apply_lr_schedule(self, k: int) -> None:
         """Agent k's rows of the population's optimizers at its single run's rates (its own
-        episodes and configured rates: Trainer.lr_scale)."""
+        episodes and configured rates: Trainer.scheduled_rates)."""
         a = self.agents[k]
-        if not decays(a.cfg.optim):
-            return
-        scale = a.lr_scale()
-        self.updater.opt_actor.lr[k] = float(a.cfg.optim.actor_lr) * scale
-        self.updater.opt_critic.lr[k] = float(a.cfg.optim.critic_lr) * scale
+        if decays(a.cfg.optim):
+            self.updater.opt_actor.lr[k], self.updater.opt_critic.lr[k] = a.scheduled_rates()
 
     # -- agents' weights, checkpoint ------------------------------------------------------------
     def sync(self, k: int) -> None:

@@ -210,15 +210,20 @@ class Trainer:
             self.counters.episodes, total, float(o.lr_decay_from), float(o.lr_decay_to)
         )
 
+    def scheduled_rates(self) -> tuple[float, float]:
+        """(actor, critic) learning rates now: the configured ones times lr_scale()."""
+        o, scale = self.cfg.optim, self.lr_scale()
+        return float(o.actor_lr) * scale, float(o.critic_lr) * scale
+
     def apply_lr_schedule(self) -> None:
-        """Both optimizers' rates: the configured ones times lr_scale() (untouched without a
-        decay, so the default run stays bit for bit what it was)."""
+        """Both optimizers at scheduled_rates() (untouched without a decay, so the default run
+        stays bit for bit what it was)."""
         if not decays(self.cfg.optim):
             return
-        up, o, scale = self.agent.updater, self.cfg.optim, self.lr_scale()
-        for opt, base in ((up.opt_actor, o.actor_lr), (up.opt_critic, o.critic_lr)):
+        up = self.agent.updater
+        for opt, lr in zip((up.opt_actor, up.opt_critic), self.scheduled_rates(), strict=True):
             for group in opt.param_groups:
-                group["lr"] = float(base) * scale
+                group["lr"] = lr
 
     def evaluate_periodically(self) -> None:
         every = int(self.cfg.trainer.eval_every)
