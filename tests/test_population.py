@@ -183,7 +183,9 @@ def _complete(run_dir: Path) -> bool:
 
 @pytest.mark.parametrize(
     "loss",
-    ["ddpg", "td3", "ddpg optim.lr_decay_to=0.1"],  # the last: rates set again after restore
+    # lr decay: rates set again after restore; a selection suite: each agent's best selection
+    # key (a list, None before the first validation) restored
+    ["ddpg", "td3", "ddpg optim.lr_decay_to=0.1", "ddpg trainer.selection_suite=validation"],
 )
 def test_sigkill_then_resume_matches_uninterrupted(tmp_path, loss):
     loss, *extra = loss.split()

@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 import pytest
+import torch
 
 from .conftest import ROOT
 
@@ -80,6 +81,39 @@ def test_sigkill_then_resume_matches_uninterrupted(reference, tmp_path, kill_aft
 
 def _complete(run_dir: Path) -> bool:
     return json.loads((run_dir / "metrics.json").read_text())["episodes"] == 8
+
+
+SELECTING = ("trainer.selection_suite=validation", "trainer.keep=best")
+
+
+def _holds_a_selection_key(run_dir: Path) -> bool:
+    try:
+        state = torch.load(run_dir / "checkpoint.pt", weights_only=True)
+    except (OSError, RuntimeError, EOFError):
+        return False
+    return state["counters"]["best_validation"] is not None
+
+
+def test_a_run_selecting_on_validation_resumes_exactly(tmp_path):
+    """Killed after a validation evaluation (the checkpoint then holds the best selection key, a
+    list; None before it), the resumed run ends like the uninterrupted one, kept policy included."""
+    ref = tmp_path / "ref"
+    proc = _train(*SELECTING, f"hydra.run.dir={ref}")
+    assert proc.wait(timeout=300) == 0, proc.stderr.read()
+    run_dir = tmp_path / "run"
+    proc = _train(*SELECTING, f"hydra.run.dir={run_dir}")
+    deadline = time.time() + 120
+    while not _holds_a_selection_key(run_dir) and time.time() < deadline:
+        time.sleep(0.05)
+    killed = proc.poll() is None
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert killed
+    resumed = _train(*SELECTING, f"trainer.resume={run_dir}", f"hydra.run.dir={tmp_path / 'r'}")
+    assert resumed.wait(timeout=300) == 0, resumed.stderr.read()
+    assert _result(run_dir) == _result(ref)
+    kept = [json.loads((d / "metrics.json").read_text())["policy_episode"] for d in (run_dir, ref)]
+    assert kept[0] == kept[1]
 
 
 def test_resume_from_a_missing_dir_is_one_line(tmp_path):

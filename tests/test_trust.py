@@ -366,11 +366,12 @@ def test_migration_rewrites_a_trusted_torchscript_policy(tmp_path):
 @pytest.mark.parametrize(
     ("entry", "value", "rule"),
     [
-        ("counters.episodes", "many", "counters.episodes: str is not a number"),
+        ("counters.episodes", "many", "counters.episodes: str does not fit int"),
+        ("counters.best_validation", [0.1, "x"], "counters.best_validation: list does not fit"),
         ("best.actor", {"trunk.0.0.weight": torch.zeros(3)}, "not the weights of this run"),
         ("rng.numpy", {"bit_generator": "MT19937"}, "KeyError"),
     ],
-    ids=["counter", "best", "rng"],
+    ids=["counter", "selection-key", "best", "rng"],
 )
 def test_plain_data_that_does_not_fit_is_one_line(trained, tmp_path, entry, value, rule):
     """A checkpoint of plain data that is not this run's state: a ConfigError at restore, before

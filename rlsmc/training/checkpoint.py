@@ -176,14 +176,20 @@ def _is_number(value: Any) -> bool:
 
 
 def _check_counter(counters, key: str, value: Any) -> None:
-    if not hasattr(counters, key):
+    """`value` fits the counter's declared type (Counters' annotation, not its current value:
+    best_validation is None until the first selection evaluation, a list after it)."""
+    fields = {f.name: str(f.type) for f in dataclasses.fields(counters)}
+    if key not in fields:
         raise KeyError(f"counters.{key}")
-    if isinstance(getattr(counters, key), list):
+    declared = fields[key]
+    if value is None:
+        ok = "None" in declared
+    elif declared.startswith("list"):
         ok = isinstance(value, list) and all(_is_number(v) for v in value)
     else:
-        ok = value is None or _is_number(value)
+        ok = _is_number(value)
     if not ok:
-        raise TypeError(f"counters.{key}: {type(value).__name__} is not a number")
+        raise TypeError(f"counters.{key}: {type(value).__name__} does not fit {declared}")
 
 
 def _check_best(best: dict, actor: dict) -> None:
