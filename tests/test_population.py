@@ -184,8 +184,15 @@ def _complete(run_dir: Path) -> bool:
 @pytest.mark.parametrize(
     "loss",
     # lr decay: rates set again after restore; a selection suite: each agent's best selection
-    # key (a list, None before the first validation) restored
-    ["ddpg", "td3", "ddpg optim.lr_decay_to=0.1", "ddpg trainer.selection_suite=validation"],
+    # key (a list, None before the first validation) restored; reference draws: the env's
+    # per-copy references restored
+    [
+        "ddpg",
+        "td3",
+        "ddpg optim.lr_decay_to=0.1",
+        "ddpg trainer.selection_suite=validation",
+        "ddpg +env.reference_draws={sine:{amplitude:[0.5,1.5]},smooth_step:{weight:0.5}}",
+    ],
 )
 def test_sigkill_then_resume_matches_uninterrupted(tmp_path, loss):
     loss, *extra = loss.split()
