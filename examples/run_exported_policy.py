@@ -148,8 +148,15 @@ def main(argv=None) -> int:
         k4 = rhs(params, t + h, x + h * k3, u)
         return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
 
+    def preview(t, xh):  # x̂ one sample ahead: the simplified closed loop alone
+        for j in range(substeps):
+            xh = rk4(model, t + j * h, xh, u_hat(t + j * h, xh))
+        return xh
+
     def observe(t, x, xh):
         parts = {"e": x - xh, "x": x, "x_hat": xh, "ref": reference(cfg["reference"], t, n)}
+        if "x_hat_next" in meta["features"]:
+            parts["x_hat_next"] = preview(t, xh)
         parts["t"], parts["u_hat"] = np.array([t]), np.array([u_hat(t, x)])
         return np.concatenate([parts[f] for f in meta["features"]]).astype(np.float32)
 

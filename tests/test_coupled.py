@@ -162,6 +162,23 @@ def test_one_sample_is_substeps_held_law_steps_with_u1_held():
     assert (coarse - fine_X[:: loop.substeps]).abs().max().item() <= 1e-10
 
 
+@pytest.mark.parametrize("reference", [[], ["reference=smooth_step"], ["reference.omega=2.0"]])
+def test_preview_is_the_next_samples_simplified_row(reference):
+    """x_hat_next (CoupledPlants.preview): the simplified loop advanced one sample alone equals
+    row SIMPLIFIED of the coupled sample, whatever u1, the original plant's state or the time."""
+    loop = build(*reference, "plant.mismatch=1")
+    g = torch.Generator().manual_seed(3)
+    X = 4 * torch.rand(6, 2, 2, generator=g, dtype=F64) - 2
+    t = 7 * torch.rand(6, generator=g, dtype=F64)
+    u1 = 10 * torch.randn(6, generator=g, dtype=F64)
+    _, X_next = loop.step(t, X, u1)
+    preview = loop.preview(t, X)
+    assert preview.shape == (6, 2)
+    assert (preview - X_next[:, 1]).abs().max().item() <= 1e-12
+    # and it is a preview, not the current state: the loop moved
+    assert (preview - X[:, 1]).abs().min().item() > 1e-4
+
+
 def test_float32_runs_in_float32():
     loop32, loop64 = build("env.dtype=float32"), build()
     X = torch.tensor([[[2.0, -1.0], [0.0, 0.0]]])

@@ -85,6 +85,7 @@ TRAINED = {  # actor -> its overrides
     "smc_head": ["env.features=[e,x,x_hat,ref,t]"],
     "smc_affine": ["actor=smc_affine", "env.features=[e,x,x_hat,ref,t,u_hat]"],
     "smc_head_inputs": ["env.features=[e,x,x_hat,ref,t]", "actor.inputs=[e,x,x_hat,ref]"],
+    "x_hat_next": ["env.features=[e,x,x_hat,ref,t,x_hat_next]"],  # the example's own preview
 }
 
 

@@ -13,7 +13,8 @@ from rlsmc.sim.physics import make_loop, make_physics
 from .conftest import compose_config
 
 F64 = torch.float64
-FEATURES = ["e", "ref"]  # the policy sees the reference: observe must use the copy's own
+# the policy sees the reference and x̂ one sample ahead: observe must use the copy's own
+FEATURES = ["e", "ref", "x_hat_next"]
 KEYS = ("x", "x_hat", "ref", "e", "sigma", "sigma_hat", "u_hat", "u1", "u", "reward")
 REFERENCES = [
     [],
@@ -33,8 +34,9 @@ STARTS = [[0.0, 0.0], [2.0, -1.0], [-1.0, 0.5], [0.5, 1.5], [-1.75, -0.25], [1.0
 
 
 def policy(obs: torch.Tensor) -> torch.Tensor:
-    """A fixed, non-zero u1 of the observation [e1, e2, y, y', y'']."""
-    return 0.8 * obs[:, 0] - 0.5 * obs[:, 1] + 0.3 * obs[:, 2] - 0.1 * obs[:, 3]
+    """A fixed, non-zero u1 of the observation [e1, e2, y, y', y'', x̂1(t + ts), x̂2(t + ts)]."""
+    u1 = 0.8 * obs[:, 0] - 0.5 * obs[:, 1] + 0.3 * obs[:, 2] - 0.1 * obs[:, 3]
+    return u1 + 0.2 * obs[:, 5] - 0.1 * obs[:, 6]
 
 
 def roll(loop, x0, horizon=25, **per_copy):

@@ -49,7 +49,7 @@ BAD_TRAIN = [
     (["env.ts=fast"], "env.ts='fast'", "must be a number"),
     (["env.q=[-1,1]"], "env.q=[-1, 1]", "each must be >= 0"),
     (["env.q_u=-0.5"], "env.q_u=-0.5", "must be >= 0"),
-    (["env.features=[e,y]"], "env.features=['e', 'y']", "one of e, x, x_hat, ref, t"),
+    (["env.features=[e,y]"], "env.features=['e', 'y']", "one of e, x, x_hat, x_hat_next, ref, t"),
     (["plant.truth.m=0"], "plant.truth.m=0", "must be > 0"),
     (["plant.model.m=-1"], "plant.model.m=-1", "must be > 0"),
     (["plant.mismatch=50"], "plant.mismatch=50", "plant.truth.m=-9: must be > 0"),

@@ -162,6 +162,20 @@ class CoupledPlants:
                 z = z + self.h * c.z_rate  # exact: ż is held over the substep
         return t + self.ts, X, z
 
+    def preview(self, t: Tensor, X: Tensor, reference: Reference | None = None) -> Tensor:
+        """x̂ at t + ts, shape [B, n]: the simplified closed loop advanced one sample on its own
+        (its input û(t, x̂) reads neither the original plant nor u1: the row `advance` gives)."""
+        xh = X[..., SIMPLIFIED, :]
+        for j in range(self.substeps):
+            tj = t + j * self.h
+            u = self.smc.control(tj, xh, reference)
+
+            def rhs(tau: Tensor, Z: Tensor, u: Tensor = u) -> Tensor:
+                return self.model.dynamics(tau, Z, u)
+
+            xh = self._step(rhs, tj, xh, self.h)
+        return xh
+
     def step(
         self, t: Tensor, X: Tensor, u1: Tensor, plants: NormalFormPlant | None = None
     ) -> tuple[Tensor, Tensor]:

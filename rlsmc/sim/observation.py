@@ -1,5 +1,11 @@
 """What a policy observes of the coupled plants: the error e = x − x̂ (paper eq. 19), optionally
-with x, x̂, the reference (y and its derivatives), t and u_hat, in the order given by `features`.
+with x, x̂, x̂ one sample ahead, the reference (y and its derivatives), t and u_hat, in the order
+given by `features`.
+
+x_hat_next is x̂(t + ts), the simplified closed loop advanced one sample (CoupledPlants.preview):
+the desired state at the next sample, which a correction held over the sample has to steer the
+plant to (docs/training.md, what a held correction can reach). A deployed controller simulates
+x̂ anyway; the feature is its one-sample preview, not information about the true plant.
 
 u_hat is the nominal law û(t, x) at the measured x (paper eq. 6-7): no information beyond x, t
 and the reference, but the correction the plant needs is nearly affine in it (for the paper's
@@ -17,7 +23,7 @@ from rlsmc.dynamics.reference import Reference
 from rlsmc.dynamics.uncertainty import Groups
 from rlsmc.sim.coupled import ORIGINAL, SIMPLIFIED, CoupledPlants
 
-FEATURES = ("e", "x", "x_hat", "ref", "t", "u_hat")
+FEATURES = ("e", "x", "x_hat", "x_hat_next", "ref", "t", "u_hat")
 
 
 def observation_layout(features: Sequence[str], order: int) -> list[str]:
@@ -45,7 +51,8 @@ def observe(
 
     e and x come from the measured x (uncertainty.noise_std, noise drawn from `generator`, or
     per group of rows from its own: Uncertainty.measure);
-    x̂, the reference (`reference` per copy, else the designed one) and t are exact."""
+    x̂, its preview, the reference (`reference` per copy, else the designed one) and t are
+    exact."""
     x = plants.uncertainty.measure(X[..., ORIGINAL, :], generator)
     parts = []
     for feat in features:
@@ -55,6 +62,8 @@ def observe(
             parts.append(x)
         elif feat == "x_hat":
             parts.append(X[..., SIMPLIFIED, :])
+        elif feat == "x_hat_next":
+            parts.append(plants.preview(t, X, reference))
         elif feat == "ref":
             parts.append(plants.reference_of(reference).derivatives(t, plants.order))
         elif feat == "t":
