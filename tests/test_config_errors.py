@@ -169,3 +169,28 @@ def test_metrics_of_an_overflowing_trajectory_are_inf_without_a_warning():
         m = full_metrics(t, e, e[:, 0], u, np.full(n, -np.inf), 0.1, e[:, 0], 0.05, 0.05)
     assert m["rms_e"] == [np.inf, np.inf] and m["ise_e1"] == np.inf and m["effort_u"] == np.inf
     assert m["iae_e1"] == pytest.approx(0.1 * n * 1e300)  # |e| itself does not overflow
+
+
+@pytest.mark.parametrize(
+    ("arguments", "key"),
+    [
+        (["+exp=smoke"], "hydra.run.dir"),
+        (["-m", "+exp=smoke", "seed=0,1", "hydra/launcher=local"], "hydra.sweep.dir"),
+    ],
+    ids=["run", "multirun"],
+)
+def test_an_output_dir_that_cannot_be_made_is_one_line(tmp_path, arguments, key):
+    """A run or sweep dir under a file: one line naming the key, the dir and why, exit 2, before
+    any launcher starts (it was Hydra's mkdir traceback, exit 1)."""
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    folder = blocker / "out"
+    cmd = [sys.executable, str(ROOT / "scripts" / "train.py"), *arguments, f"{key}={folder}"]
+    env = {**os.environ, "HYDRA_FULL_ERROR": "0"}
+    proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2, proc.stderr[-3000:]
+    assert lines == [
+        f"rlsmc: error: {key}={folder}: cannot be created ({blocker} is not a directory)"
+    ]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]

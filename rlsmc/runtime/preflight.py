@@ -115,9 +115,25 @@ def _resolve_output_dir(cfg: DictConfig, mode: str) -> None:
         cfg.hydra.runtime.output_dir = "<run dir>"
     HydraConfig.instance().set_config(cfg)
     try:
-        OmegaConf.select(cfg, key, throw_on_missing=True)
+        folder = OmegaConf.select(cfg, key, throw_on_missing=True)
     except OmegaConfBaseException as err:
         raise ConfigError(f"{key}: cannot be read ({_first(err)})") from None
+    why = _uncreatable(Path(str(folder)))
+    if why:  # else Hydra's mkdir fails later, a traceback (exit 1) from any launcher
+        raise ConfigError(f"{key}={folder}: cannot be created ({why})")
+
+
+def _uncreatable(folder: Path) -> str | None:
+    """Why the directory `folder` cannot be made (None: it is one, or its nearest existing
+    ancestor is a directory this process may write into). Creates nothing."""
+    here = folder.absolute()
+    while not here.exists() and here != here.parent:
+        here = here.parent
+    if not here.is_dir():
+        return f"{here} is not a directory"
+    if not os.access(here, os.W_OK | os.X_OK):
+        return f"{here} is not writable"
+    return None
 
 
 # -- Hydra's errors as one line -------------------------------------------------------------------
