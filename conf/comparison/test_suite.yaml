@@ -14,8 +14,9 @@
 suite: test
 rows:
   - {name: "recommended (`+exp=robust`; one population job)", runs: docs/results/robust/agent_*}
-  - {name: "previous recipe (q = [1, 1], 800 episodes)", runs: docs/results/robust_q11/seed_*}
-  - {name: "previous recipe, one population job", runs: docs/results/robust_population/agent_*}
+  - {name: "previous recipe (no t for the critic; E19)", runs: docs/results/robust_e19/agent_*}
+  - {name: "recipe before (q = [1, 1], 800 episodes)", runs: docs/results/robust_q11/seed_*}
+  - {name: "recipe before, one population job", runs: docs/results/robust_population/agent_*}
   - {name: "paper (`+exp=paper`)", runs: docs/results/paper/seed_*}
   - {name: "`+exp=paper_improved`", runs: docs/results/paper_improved/seed_*}
   - {name: "DDPG-MLP (`+exp=paper actor=mlp`)", runs: docs/results/ddpg_mlp/seed_*}

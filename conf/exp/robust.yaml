@@ -9,24 +9,33 @@
 #    (112,000 samples; as a population job ≈ 8 min of one core per seed, a single run ≈ 45 min);
 # 4. the reward weighs e2 by 0.1: -e1^2 - 0.1 e2^2 (the reported metric is RMS e1; the far starts'
 #    transients are large in e2) — with 3. the best of the runs in exploration.md (E16-E19);
-# 5. the kept policy is the best periodic evaluation on the validation suite (median, then p90);
+# 5. the critic observes the time t, the policy does not (env.features adds t, actor.inputs
+#    leaves it out): with gamma = 1 and a terminal horizon the value is the return over the samples
+#    left, and the sine reference gives t away only up to 2 pi < 7 s (E31: every seed's cases no
+#    worse than the nominal law, references 0.088 against 0.13; chosen on the validation suite);
+# 6. the kept policy is the best periodic evaluation on the validation suite (median, then p90);
 #    the test suite is evaluated once on it (metrics.json: final.suites.test), never selects.
 #    (Selecting by p90 over a validation suite with the region's corners was worse on the test
 #    suite: docs/results/exploration.md, seventh session.)
 # Not here: reference draws (env.reference_draws), which stalled learning with the l2 critic loss
 # (exploration.md, E3-E9: heavy-tailed returns); with loss.loss_function=smooth_l1 three of five
-# seeds learn with them at 800 episodes and track other references best (E21) — the next step.
+# seeds learn with them at 800 episodes and track other references best (E21); with t for the
+# critic and half the copies on the design, every seed learns at 1,600 (E29: references 0.061)
+# but the starts stay behind this recipe's.
 defaults:
   - plant_base
   - override /uncertainty: randomise
   - _self_
 env:
+  features: [e, x, x_hat, ref, t]
   x0_low: [-2.0, -2.0]
   x0_high: [2.0, 2.0]
   batch_size: 8
   q: [1.0, 0.1]
 uncertainty:
   randomise: {m: [0.72, 0.88], c_quad: [1.76, 2.64], k: [4.95, 6.05], b: [1.2, 1.8]}
+actor:
+  inputs: [e, x, x_hat, ref]
 trainer:
   episodes: 1600
   updates_per_step: 8

@@ -108,6 +108,7 @@ env:
   - x
   - x_hat
   - ref
+  - t
   divergence_bound: 1000.0
   compile: false
   reference_draws: null
@@ -119,6 +120,11 @@ actor:
   linear: 16
   squash: tanh
   mu_scale: 1.0
+  inputs:
+  - e
+  - x
+  - x_hat
+  - ref
 critic:
   inputs: null
   obs_hidden:
@@ -150,6 +156,8 @@ optim:
   weight_decay: 0.0
   grad_clip: null
   fused: true
+  lr_decay_to: 1.0
+  lr_decay_from: 0.5
   bf16_autocast: false
 trainer:
   episodes: 1600
@@ -167,7 +175,7 @@ trainer:
   population: 5
   population_seeds: null
   population_values: {}
-  checkpoint_every: 0
+  checkpoint_every: 160
   resume: null
   progress: false
 logger:

@@ -21,7 +21,7 @@ eval:
     - 2.0
     - -1.0
 paths:
-  output_dir: /work/explore/e19_q01_1600_pop5/agent_2
+  output_dir: /work/explore/e31_recipe_tcritic_pop5/agent_2
 plant:
   name: mass_spring_damper
   truth:
@@ -112,6 +112,7 @@ env:
   - x
   - x_hat
   - ref
+  - t
   divergence_bound: 1000.0
   compile: false
   reference_draws: null
@@ -123,6 +124,11 @@ actor:
   linear: 16
   squash: tanh
   mu_scale: 1.0
+  inputs:
+  - e
+  - x
+  - x_hat
+  - ref
 critic:
   inputs: null
   obs_hidden:
@@ -154,6 +160,8 @@ optim:
   weight_decay: 0.0
   grad_clip: null
   fused: true
+  lr_decay_to: 1.0
+  lr_decay_from: 0.5
   bf16_autocast: false
 trainer:
   episodes: 1600
@@ -171,7 +179,7 @@ trainer:
   population: 1
   population_seeds: null
   population_values: {}
-  checkpoint_every: 0
+  checkpoint_every: 160
   resume: null
   progress: false
 logger:

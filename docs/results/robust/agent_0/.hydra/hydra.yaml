@@ -1,6 +1,6 @@
 hydra:
   run:
-    dir: /work/explore/e19_q01_1600_pop5
+    dir: /work/explore/e31_recipe_tcritic_pop5
   sweep:
     dir: outputs/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
     subdir: ${hydra.job.num}_${hydra.job.override_dirname}
@@ -112,18 +112,19 @@ hydra:
   output_subdir: .hydra
   overrides:
     hydra:
-    - hydra.run.dir=/work/explore/e19_q01_1600_pop5
+    - hydra.run.dir=/work/explore/e31_recipe_tcritic_pop5
     - hydra.mode=RUN
     task:
     - +exp=robust
-    - env.q=[1.0,0.1]
-    - trainer.episodes=1600
+    - env.features=[e,x,x_hat,ref,t]
+    - actor.inputs=[e,x,x_hat,ref]
     - trainer.population=5
+    - trainer.checkpoint_every=160
     - trainer.progress=false
   job:
     name: train
     chdir: false
-    override_dirname: +exp=robust,env.q=[1.0,0.1],trainer.episodes=1600,trainer.population=5,trainer.progress=false
+    override_dirname: +exp=robust,actor.inputs=[e,x,x_hat,ref],env.features=[e,x,x_hat,ref,t],trainer.checkpoint_every=160,trainer.population=5,trainer.progress=false
     id: ???
     num: ???
     config_name: train
@@ -139,18 +140,18 @@ hydra:
   runtime:
     version: 1.3.8
     version_base: '1.3'
-    cwd: /work/explore/code14
+    cwd: /work/explore/code20
     config_sources:
     - path: hydra.conf
       schema: pkg
       provider: hydra
-    - path: /work/explore/code14/conf
+    - path: /work/explore/code20/conf
       schema: file
       provider: main
     - path: ''
       schema: structured
       provider: schema
-    output_dir: /work/explore/e19_q01_1600_pop5
+    output_dir: /work/explore/e31_recipe_tcritic_pop5
     choices:
       exp: robust
       figures: default

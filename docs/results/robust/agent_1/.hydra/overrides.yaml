@@ -1,5 +1,6 @@
 - +exp=robust
-- env.q=[1.0,0.1]
-- trainer.episodes=1600
+- env.features=[e,x,x_hat,ref,t]
+- actor.inputs=[e,x,x_hat,ref]
+- trainer.checkpoint_every=160
 - trainer.progress=false
 - seed=1

@@ -1,0 +1,5 @@
+- +exp=robust
+- env.features=[e,x,x_hat,x_hat_next,ref]
+- trainer.checkpoint_every=160
+- trainer.progress=false
+- seed=1

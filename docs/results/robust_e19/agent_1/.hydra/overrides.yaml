@@ -1,0 +1,5 @@
+- +exp=robust
+- env.q=[1.0,0.1]
+- trainer.episodes=1600
+- trainer.progress=false
+- seed=1
