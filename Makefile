@@ -36,12 +36,12 @@ format: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks.envstep $(ARGS)
 
-# The required ablations (docs/sweeps.md), as population jobs (issue 15): q_u as ONE 12-agent job
-# (+exp=ablate_qu_population: its 4 values x seeds 0, 1, 2), each other ablation as a Hydra sweep
-# over its values of 3-agent populations (seed=0 trainer.population=3: seeds 0, 1, 2 in one
+# The required ablations (docs/sweeps.md), as population jobs (issue 15): each ablation is a Hydra
+# sweep over its values of 3-agent populations (seed=0 trainer.population=3: seeds 0, 1, 2 in one
 # process; hydra/launcher=local runs JOBS of them at a time), into docs/results/ablations/<name>/
 # (agent_<k>/ dirs, each exactly a single run's), with the nominal SMC alone at each grid point in
-# <name>/nominal/, then report.py's tables: docs/results/ablations/<name>.md.
+# <name>/nominal/, then report.py's tables: docs/results/ablations/<name>.md. (q_u as ONE 12-agent
+# job is +exp=ablate_qu_population: the same agents, one process, no parallel jobs.)
 # Budget and parallelism: make ablations EPISODES=20 JOBS=2 (empty: the experiment's own values).
 # `make ablation-tables` rewrites the tables (and those in docs/results/ablations/README.md)
 # from the runs already there.
@@ -53,15 +53,10 @@ ABLATION_COLUMNS ?= rms_e1/train_start,rms_e1/generalisation,rms_track/train_sta
 ablations: $(STAMP)
 	@status=0; for name in $(ABLATIONS); do \
 		dir=docs/results/ablations/$$name; \
-		if [ $$name = qu ]; then \
-			$(BIN)/python scripts/train.py +exp=ablate_qu_population trainer.progress=false \
-				$(if $(EPISODES),trainer.episodes=$(EPISODES)) hydra.run.dir=$$dir $(ARGS) || status=1; \
-		else \
-			$(BIN)/python scripts/train.py -m +exp=ablate_$$name seed=0 trainer.population=3 \
-				hydra/launcher=local trainer.progress=false \
-				$(if $(EPISODES),trainer.episodes=$(EPISODES)) \
-				$(if $(JOBS),hydra.launcher.n_jobs=$(JOBS)) hydra.sweep.dir=$$dir $(ARGS) || status=1; \
-		fi; \
+		$(BIN)/python scripts/train.py -m +exp=ablate_$$name seed=0 trainer.population=3 \
+			hydra/launcher=local trainer.progress=false \
+			$(if $(EPISODES),trainer.episodes=$(EPISODES)) \
+			$(if $(JOBS),hydra.launcher.n_jobs=$(JOBS)) hydra.sweep.dir=$$dir $(ARGS) || status=1; \
 		$(BIN)/python scripts/evaluate.py -m +exp=ablate_$$name controller=nominal seed=0 \
 			hydra.sweep.dir=$$dir/nominal || status=1; \
 	done; $(MAKE) --no-print-directory ablation-tables || status=1; exit $$status
@@ -97,8 +92,11 @@ results-robust: $(STAMP)
 		hydra.run.dir=docs/results/robust
 	$(BIN)/python scripts/report.py docs/results/robust --suite test
 
+# The SB3 peers on the recipe's footing (docs/baselines.md), observing what the recipe's policy
+# observes (its critic's t left out: SB3's policy and critic share one observation).
 results-peers: $(STAMP)
 	$(BIN)/python scripts/train_peer.py -m +exp=robust seed=$(SEEDS) peer=td3,sac env.batch_size=8 \
+		'env.features=[e,x,x_hat,ref]' \
 		+peer.kwargs.gradient_steps=8 trainer.progress=false hydra.sweep.dir=docs/results/peers \
 		'hydra.sweep.subdir=$${peer.algo}/seed_$${seed}'
 
