@@ -1,0 +1,6 @@
+- +exp=robust
+- env.features=[e,x,x_hat,x_hat_next,ref,t]
+- actor.inputs=[e,x,x_hat,x_hat_next,ref]
+- trainer.progress=false
+- trainer.checkpoint_every=160
+- seed=0
