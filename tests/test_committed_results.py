@@ -34,9 +34,12 @@ def test_committed_policy_reproduces_its_metrics(run, tmp_path):
         cfg.paths.output_dir = str(tmp_path)
     got = evaluate(cfg)["starts"]
     want = json.loads((run / "metrics.json").read_text())["final"]
-    # A population agent's final metrics come from the stacked actor's batched matmuls
-    # (rlsmc/agent/ensemble.py), a float32 rounding order of their own: ~1e-7 per action.
-    rel = 1e-5 if run.name.startswith("agent_") else 1e-6
+    # The committed metrics were computed on Intel Xeons; another CPU's float32 kernels round
+    # otherwise (an AMD EPYC, measured: 1.7e-5 relative on paper/seed_0, whose drifted policy
+    # amplifies it, <= 1.7e-6 on the other 14), and a population agent's come from the stacked
+    # actor's batched matmuls (rlsmc/agent/ensemble.py). A change of physics, law or policy file
+    # moves these RMS errors by far more than 1e-4.
+    rel = 1e-4
     for start in ("train_start", "generalisation"):
         assert got[start]["rms_e"] == pytest.approx(want[start]["rms_e"], rel=rel, abs=1e-9)
 
