@@ -2,14 +2,23 @@
 run) gives the very returns, losses and weights recorded from the code before the layered
 restructure (tests/data/golden_*.json, written by `python tests/test_golden.py <run dir>`).
 
-The numbers are exact on the machine type they were recorded on (float kernels may differ in the
-last bits on another CPU); a deliberate change of behaviour rewrites the files, in its own commit.
+The numbers are exact only on the CPU model they were recorded on: float kernels round
+otherwise on another one (an AMD EPYC's smoke run differs from the Intel Xeon's record by ~1e-6
+relative). So each record names its CPU (`cpu`, /proc/cpuinfo's model name) and there is one per
+model the project runs on (tests/data/golden_<name>.json: Intel Xeon, the first;
+golden_<name>@<slug>.json: the others); a run is compared bit for bit with its own CPU's record,
+and on a CPU without one the smoke run with every number within 1e-4 relative of the first record
+(no digest), which still fails on any change of behaviour (the paper's run is skipped there: its
+bound-terminated episodes amplify the last bits). A deliberate change of behaviour rewrites the
+files, in its own commit, on each model it can (`python tests/test_golden.py <run dir> <name>`
+writes this CPU's record).
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -19,6 +28,19 @@ import torch
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = Path(__file__).resolve().parent / "data"
+
+
+def cpu_model() -> str:
+    """/proc/cpuinfo's model name (the kernels' rounding follows the CPU model)."""
+    cpuinfo = Path("/proc/cpuinfo")
+    text = cpuinfo.read_text() if cpuinfo.exists() else ""
+    names = re.findall(r"^model name\s*:\s*(.+)$", text, flags=re.MULTILINE)
+    return names[0].strip() if names else "unknown"
+
+
+def record_path(name: str, cpu: str, first: bool) -> Path:
+    slug = re.sub(r"[^a-z0-9]+", "-", cpu.lower()).strip("-")
+    return DATA / (f"golden_{name}.json" if first else f"golden_{name}@{slug}.json")
 
 
 def capture(run: Path) -> dict:
@@ -41,6 +63,7 @@ def capture(run: Path) -> dict:
         if tag.startswith("train/loss")
     }
     return {
+        "cpu": cpu_model(),
         "returns": metrics["episode_returns"],
         "losses": losses,
         "weights_sha256": digest.hexdigest(),
@@ -56,13 +79,42 @@ def _train(tmp_path: Path, *overrides: str) -> Path:
     return run
 
 
-def _check(got: dict, name: str) -> None:
-    want = json.loads((DATA / f"golden_{name}.json").read_text())
-    assert got["returns"] == want["returns"]
-    assert got["losses"] == want["losses"]
-    assert got["weight_sums"] == want["weight_sums"]
-    assert got["weights_sha256"] == want["weights_sha256"]
-    assert got["final_rms"] == want["final_rms"]
+def _check(got: dict, name: str, tolerant: bool = True) -> None:
+    """Bit for bit against this CPU model's record; without one, within 1e-4 of the first record
+    if `tolerant` (a run whose float differences stay small), else skipped."""
+    first = json.loads((DATA / f"golden_{name}.json").read_text())
+    own = record_path(name, got["cpu"], first=False)
+    want = first if first["cpu"] == got["cpu"] else None
+    if want is None and own.exists():
+        want = json.loads(own.read_text())
+    if want is not None:  # this CPU model's record: bit for bit
+        assert got["returns"] == want["returns"]
+        assert got["losses"] == want["losses"]
+        # The sums are a readable summary: a double sum's reduction order follows torch's thread
+        # split, so they are compared to 1e-12; the digest of the bytes is the bit-for-bit check.
+        assert got["weight_sums"] == pytest.approx(want["weight_sums"], rel=1e-12, abs=0)
+        assert got["weights_sha256"] == want["weights_sha256"]
+        assert got["final_rms"] == want["final_rms"]
+        return
+    if not tolerant:
+        pytest.skip(
+            f"no golden_{name} record for CPU {got['cpu']!r}: write one with "
+            f"python tests/test_golden.py <run dir> {name}"
+        )
+    close = lambda a, b: a == pytest.approx(b, rel=1e-4, abs=1e-9)  # noqa: E731
+    assert close(got["returns"], first["returns"])
+    assert got["losses"].keys() == first["losses"].keys()
+    assert all(close(got["losses"][k], v) for k, v in first["losses"].items())
+    assert close(got["weight_sums"], first["weight_sums"])
+    assert all(close(got["final_rms"][k], v) for k, v in first["final_rms"].items())
+
+
+def test_every_record_names_its_cpu_and_sits_where_its_cpu_says():
+    for path in sorted(DATA.glob("golden_*.json")):
+        record = json.loads(path.read_text())
+        name = path.stem.removeprefix("golden_").split("@")[0]
+        first = "@" not in path.stem
+        assert record_path(name, record["cpu"], first) == path
 
 
 def test_smoke_run_is_bit_identical_to_the_recorded_one(tmp_path):
@@ -72,8 +124,22 @@ def test_smoke_run_is_bit_identical_to_the_recorded_one(tmp_path):
 @pytest.mark.slow
 def test_paper_5_episodes_is_bit_identical_to_the_recorded_one(tmp_path):
     run = _train(tmp_path, "+exp=paper", "trainer.episodes=5", "trainer.progress=false")
-    _check(capture(run), "paper5")
+    # Not tolerant: its bound-terminated episodes amplify the last bits (an AMD EPYC's returns
+    # are equal to the Intel record's in episode 1, 2e-4 off in episode 2, 33 % by episode 5).
+    _check(capture(run), "paper5", tolerant=False)
 
 
 if __name__ == "__main__":
-    print(json.dumps(capture(Path(sys.argv[1])), indent=1))
+    # python tests/test_golden.py RUN_DIR [NAME]: print the run's record, or write it as this
+    # CPU's record of golden_NAME (the first record when none exists yet).
+    record = capture(Path(sys.argv[1]))
+    if len(sys.argv) < 3:
+        print(json.dumps(record, indent=1))
+    else:
+        name = sys.argv[2]
+        first = not (DATA / f"golden_{name}.json").exists()
+        if not first:
+            first = json.loads((DATA / f"golden_{name}.json").read_text())["cpu"] == record["cpu"]
+        path = record_path(name, record["cpu"], first)
+        path.write_text(json.dumps(record, indent=1) + "\n")
+        print(path)
