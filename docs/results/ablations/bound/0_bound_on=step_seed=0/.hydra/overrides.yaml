@@ -1,5 +1,5 @@
+- +exp=ablate_bound
 - env.bound_on=step
 - seed=0
-- +exp=ablate_bound
-- trainer.progress=False
-- trainer.episodes=60
+- trainer.population=3
+- trainer.progress=false

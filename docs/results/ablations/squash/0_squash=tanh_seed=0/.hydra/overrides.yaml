@@ -1,5 +1,5 @@
+- +exp=ablate_squash
 - actor.squash=tanh
 - seed=0
-- +exp=ablate_squash
-- trainer.progress=False
-- trainer.episodes=60
+- trainer.population=3
+- trainer.progress=false

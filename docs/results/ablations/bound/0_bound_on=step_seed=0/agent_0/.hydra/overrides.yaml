@@ -1,0 +1,4 @@
+- +exp=ablate_bound
+- env.bound_on=step
+- trainer.progress=false
+- seed=0

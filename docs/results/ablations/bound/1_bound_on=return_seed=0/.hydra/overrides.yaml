@@ -1,0 +1,5 @@
+- +exp=ablate_bound
+- env.bound_on=return
+- seed=0
+- trainer.population=3
+- trainer.progress=false

@@ -1,5 +1,0 @@
-- env.bound_on=step
-- seed=2
-- +exp=ablate_bound
-- trainer.progress=False
-- trainer.episodes=60

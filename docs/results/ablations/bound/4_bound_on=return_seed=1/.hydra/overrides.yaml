@@ -1,5 +1,0 @@
-- env.bound_on=return
-- seed=1
-- +exp=ablate_bound
-- trainer.progress=False
-- trainer.episodes=60

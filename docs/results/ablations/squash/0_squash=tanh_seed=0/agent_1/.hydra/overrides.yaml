@@ -1,0 +1,4 @@
+- +exp=ablate_squash
+- actor.squash=tanh
+- trainer.progress=false
+- seed=1

@@ -1,0 +1,5 @@
+- +exp=ablate_squash
+- actor.squash=sigmoid
+- seed=0
+- trainer.population=3
+- trainer.progress=false

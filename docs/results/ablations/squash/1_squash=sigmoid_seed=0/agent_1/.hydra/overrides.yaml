@@ -1,0 +1,4 @@
+- +exp=ablate_squash
+- actor.squash=sigmoid
+- trainer.progress=false
+- seed=1

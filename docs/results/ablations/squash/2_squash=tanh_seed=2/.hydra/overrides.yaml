@@ -1,5 +1,0 @@
-- actor.squash=tanh
-- seed=2
-- +exp=ablate_squash
-- trainer.progress=False
-- trainer.episodes=60

@@ -1,5 +1,0 @@
-- actor.squash=sigmoid
-- seed=0
-- +exp=ablate_squash
-- trainer.progress=False
-- trainer.episodes=60
