@@ -246,7 +246,13 @@ def test_a_sweep_of_populations_is_tabulated_per_agent(tmp_path):
     assert len(rows) == 1 + 4  # header, 2 jobs x 2 agents
     assert not (sweep / "report.md").read_text().count("no metrics.json")
     table = (sweep / "report.md").read_text()
-    assert "env.q_u=0 " in table or "env.q_u=0 |" in table or "env.q_u=0" in table
+    # One configuration per swept value: a per-agent-able key set for the whole population is
+    # the agents' override too (it was dropped once, and both jobs' agents shared one label).
+    labels = {row.split("|")[1].strip() for row in table.splitlines() if row.startswith("| train:")}
+    assert {tuple(x for x in label.split() if x.startswith("env.q_u=")) for label in labels} == {
+        ("env.q_u=0",),
+        ("env.q_u=0.1",),
+    }
 
 
 def test_the_population_ablation_is_ablate_qus_grid(tmp_path):

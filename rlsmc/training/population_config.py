@@ -8,7 +8,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from rlsmc.config.population import PER_AGENT, POPULATION_KEYS, agent_seeds, per_agent_values
+from rlsmc.config.population import POPULATION_KEYS, agent_seeds, per_agent_values
 from rlsmc.runtime.io import atomic_open
 from rlsmc.runtime.provenance import job_overrides, write_provenance
 
@@ -37,10 +37,11 @@ def agent_configs(cfg: DictConfig, out: Path) -> list[DictConfig]:
 
 def agent_overrides(cfg: DictConfig, k: int) -> list[str]:
     """Agent k's overrides as a single run's: the population's without its own keys, the seed
-    and the per-agent values (what report.py groups by)."""
-    own = (*POPULATION_KEYS, "seed", *PER_AGENT)
-    kept = [o for o in job_overrides() if o.split("=", 1)[0].lstrip("+~") not in own]
+    and the keys it sets per agent, then agent k's values of those (what report.py groups by).
+    A per-agent-able key set for the whole population (`env.q_u=0.1` in a sweep) stays."""
     values = {key: vals[k] for key, vals in per_agent_values(cfg).items()}
+    own = (*POPULATION_KEYS, "seed", *values)
+    kept = [o for o in job_overrides() if o.split("=", 1)[0].lstrip("+~") not in own]
     return [*kept, *(f"{key}={v:g}" for key, v in values.items()), f"seed={agent_seeds(cfg)[k]}"]
 
 

@@ -1,5 +1,5 @@
+- +exp=ablate_qu
 - env.q_u=0
 - seed=0
-- +exp=ablate_qu
-- trainer.progress=False
-- trainer.episodes=60
+- trainer.population=3
+- trainer.progress=false

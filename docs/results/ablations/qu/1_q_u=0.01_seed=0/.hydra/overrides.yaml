@@ -1,0 +1,5 @@
+- +exp=ablate_qu
+- env.q_u=0.01
+- seed=0
+- trainer.population=3
+- trainer.progress=false

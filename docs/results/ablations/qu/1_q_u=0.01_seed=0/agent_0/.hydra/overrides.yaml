@@ -1,0 +1,4 @@
+- +exp=ablate_qu
+- env.q_u=0.01
+- trainer.progress=false
+- seed=0

@@ -1,0 +1,4 @@
+- +exp=ablate_qu
+- env.q_u=0.1
+- trainer.progress=false
+- seed=2

@@ -1,5 +1,0 @@
-- env.q_u=0
-- seed=2
-- +exp=ablate_qu
-- trainer.progress=False
-- trainer.episodes=60

@@ -1,5 +1,0 @@
-- env.q_u=0.1
-- seed=0
-- +exp=ablate_qu
-- trainer.progress=False
-- trainer.episodes=60

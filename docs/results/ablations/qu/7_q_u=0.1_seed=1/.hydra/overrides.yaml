@@ -1,5 +1,0 @@
-- env.q_u=0.1
-- seed=1
-- +exp=ablate_qu
-- trainer.progress=False
-- trainer.episodes=60
