@@ -38,9 +38,14 @@ def cpu_model() -> str:
     return names[0].strip() if names else "unknown"
 
 
-def record_path(name: str, cpu: str, first: bool) -> Path:
+def record_path(name: str, cpu: str) -> Path:
+    """Where the CPU model `cpu`'s record of golden_<name> lives: the first record's file when it
+    is that CPU's (or there is none yet), else golden_<name>@<slug>.json."""
+    first = DATA / f"golden_{name}.json"
+    if not first.exists() or json.loads(first.read_text())["cpu"] == cpu:
+        return first
     slug = re.sub(r"[^a-z0-9]+", "-", cpu.lower()).strip("-")
-    return DATA / (f"golden_{name}.json" if first else f"golden_{name}@{slug}.json")
+    return DATA / f"golden_{name}@{slug}.json"
 
 
 def capture(run: Path) -> dict:
@@ -82,12 +87,9 @@ def _train(tmp_path: Path, *overrides: str) -> Path:
 def _check(got: dict, name: str, tolerant: bool = True) -> None:
     """Bit for bit against this CPU model's record; without one, within 1e-4 of the first record
     if `tolerant` (a run whose float differences stay small), else skipped."""
-    first = json.loads((DATA / f"golden_{name}.json").read_text())
-    own = record_path(name, got["cpu"], first=False)
-    want = first if first["cpu"] == got["cpu"] else None
-    if want is None and own.exists():
+    own = record_path(name, got["cpu"])
+    if own.exists():  # this CPU model's record: bit for bit
         want = json.loads(own.read_text())
-    if want is not None:  # this CPU model's record: bit for bit
         assert got["returns"] == want["returns"]
         assert got["losses"] == want["losses"]
         # The sums are a readable summary: a double sum's reduction order follows torch's thread
@@ -101,6 +103,7 @@ def _check(got: dict, name: str, tolerant: bool = True) -> None:
             f"no golden_{name} record for CPU {got['cpu']!r}: write one with "
             f"python tests/test_golden.py <run dir> {name}"
         )
+    first = json.loads((DATA / f"golden_{name}.json").read_text())
     close = lambda a, b: a == pytest.approx(b, rel=1e-4, abs=1e-9)  # noqa: E731
     assert close(got["returns"], first["returns"])
     assert got["losses"].keys() == first["losses"].keys()
@@ -113,8 +116,7 @@ def test_every_record_names_its_cpu_and_sits_where_its_cpu_says():
     for path in sorted(DATA.glob("golden_*.json")):
         record = json.loads(path.read_text())
         name = path.stem.removeprefix("golden_").split("@")[0]
-        first = "@" not in path.stem
-        assert record_path(name, record["cpu"], first) == path
+        assert record_path(name, record["cpu"]) == path
 
 
 def test_smoke_run_is_bit_identical_to_the_recorded_one(tmp_path):
@@ -136,10 +138,6 @@ if __name__ == "__main__":
     if len(sys.argv) < 3:
         print(json.dumps(record, indent=1))
     else:
-        name = sys.argv[2]
-        first = not (DATA / f"golden_{name}.json").exists()
-        if not first:
-            first = json.loads((DATA / f"golden_{name}.json").read_text())["cpu"] == record["cpu"]
-        path = record_path(name, record["cpu"], first)
+        path = record_path(sys.argv[2], record["cpu"])
         path.write_text(json.dumps(record, indent=1) + "\n")
         print(path)
