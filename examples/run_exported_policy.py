@@ -153,23 +153,32 @@ def main(argv=None) -> int:
             xh = rk4(model, t + j * h, xh, u_hat(t + j * h, xh))
         return xh
 
-    def observe(t, x, xh):
+    def predict(t, x, u1):  # the model's x one sample ahead under û + u1, from the plant's x
+        for j in range(substeps):
+            x = rk4(model, t + j * h, x, u_hat(t + j * h, x) + u1)
+        return x
+
+    def observe(t, x, xh, d_hat):
         parts = {"e": x - xh, "x": x, "x_hat": xh, "ref": reference(cfg["reference"], t, n)}
         if "x_hat_next" in meta["features"]:
             parts["x_hat_next"] = preview(t, xh)
         parts["t"], parts["u_hat"] = np.array([t]), np.array([u_hat(t, x)])
+        parts["d_hat"] = np.array([d_hat])
         return np.concatenate([parts[f] for f in meta["features"]]).astype(np.float32)
 
     x = np.array(args.x0 if args.x0 is not None else env["x0"], dtype=float)
     xh = x.copy() if env["xhat0"] is None else np.array(env["xhat0"], dtype=float)
     horizon = args.horizon if args.horizon is not None else int(env["horizon"])
-    t, errors = 0.0, []
+    t, errors, d_hat = 0.0, [], 0.0
     for _ in range(horizon):
-        u1 = policy(observe(t, x, xh))
+        u1 = float(policy(observe(t, x, xh, d_hat)))
+        pred = predict(t, x, u1) if "d_hat" in meta["features"] else None
         for j in range(substeps):
             tj = t + j * h
             u, uh = u_hat(tj, x) + u1, u_hat(tj, xh)
             x, xh = rk4(true, tj, x, u), rk4(model, tj, xh, uh)
+        if pred is not None:  # the lumped uncertainty over the sample, time-delay estimate
+            d_hat = (x[-1] - pred[-1]) / ts
         t += ts
         errors.append(x - xh)
     rms = np.sqrt(np.mean(np.square(errors), axis=0))

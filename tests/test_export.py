@@ -86,6 +86,7 @@ TRAINED = {  # actor -> its overrides
     "smc_affine": ["actor=smc_affine", "env.features=[e,x,x_hat,ref,t,u_hat]"],
     "smc_head_inputs": ["env.features=[e,x,x_hat,ref,t]", "actor.inputs=[e,x,x_hat,ref]"],
     "x_hat_next": ["env.features=[e,x,x_hat,ref,t,x_hat_next]"],  # the example's own preview
+    "d_hat": ["env.features=[e,x,x_hat,ref,t,d_hat]"],  # the example's own estimate, carried
 }
 
 

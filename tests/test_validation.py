@@ -50,6 +50,11 @@ BAD_TRAIN = [
     (["env.q=[-1,1]"], "env.q=[-1, 1]", "each must be >= 0"),
     (["env.q_u=-0.5"], "env.q_u=-0.5", "must be >= 0"),
     (["env.features=[e,y]"], "env.features=['e', 'y']", "one of e, x, x_hat, x_hat_next, ref, t"),
+    (
+        ["env.features=[e,d_hat]", "uncertainty=noise"],
+        "env.features=['e', 'd_hat']",
+        "d_hat needs uncertainty.noise_std=0, not 0.01",
+    ),
     (["plant.truth.m=0"], "plant.truth.m=0", "must be > 0"),
     (["plant.model.m=-1"], "plant.model.m=-1", "must be > 0"),
     (["plant.mismatch=50"], "plant.mismatch=50", "plant.truth.m=-9: must be > 0"),

@@ -18,7 +18,7 @@ xhat0: null            # null: the simplified plant starts where the original do
 x0_low: null
 x0_high: null
 # Observation, in order: e (the paper's), x, x_hat, x_hat_next (x̂ one sample ahead), ref (y and
-# its derivatives), t, u_hat (docs/training.md).
+# its derivatives), t, u_hat, d_hat (the last sample's uncertainty estimate; docs/training.md).
 features: [e]
 # |state| above this, or a non-finite state or action, ends the episode as diverged.
 divergence_bound: 1000.0

@@ -115,8 +115,9 @@ def rollout(
         noise = torch.Generator().manual_seed(0)
         if noise_groups is not None:
             noise = [(int(n), torch.Generator().manual_seed(0)) for n in noise_groups]
+    estimate, d_hat = "d_hat" in features, None  # carried from sample to sample
     for k in range(horizon + 1):
-        obs = observe(plants, features, t, X, noise, reference)
+        obs = observe(plants, features, t, X, noise, reference, d_hat)
         u1 = policy(obs).reshape(-1).to(plants.dtype)
         u1 = torch.where(dead, torch.zeros_like(u1), u1)
         c = plants.controls(t, X, u1.nan_to_num(0.0, 0.0, 0.0), z, stacked, reference)
@@ -138,8 +139,21 @@ def rollout(
             # The reward charges the correction applied from t_k, u − û(t_k, x): u1 under the
             # nominal law, the deviation from it under a model-based baseline.
             s = transition(
-                plants, rules, t, X, u1, ret, steps, z, stacked, c.u1, reference=reference
+                plants,
+                rules,
+                t,
+                X,
+                u1,
+                ret,
+                steps,
+                z,
+                stacked,
+                c.u1,
+                reference=reference,
+                estimate=estimate,
             )
+            if estimate:
+                d_hat = s.d_hat if d_hat is None else torch.where(dead, d_hat, s.d_hat)
             X = torch.where(dead[:, None, None], X, s.X)
             z = s.z if z is None else torch.where(dead.reshape(-1, *[1] * (z.dim() - 1)), z, s.z)
             t, ret, steps = s.t, s.ret, s.steps

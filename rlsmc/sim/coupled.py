@@ -176,6 +176,23 @@ class CoupledPlants:
             xh = self._step(rhs, tj, xh, self.h)
         return xh
 
+    def predict(
+        self, t: Tensor, x: Tensor, u1: Tensor, reference: Reference | None = None
+    ) -> Tensor:
+        """The model's x at t + ts, shape [B, n]: the simplified plant started at the original
+        plant's x [B, n] and driven as the original plant is under the nominal law, û(t, x)
+        recomputed every substep on its own path + u1 held (the sample `advance` simulates, with
+        the model in place of the truth and no uncertainty models: what the design knows)."""
+        for j in range(self.substeps):
+            tj = t + j * self.h
+            u = self.smc.control(tj, x, reference) + u1
+
+            def rhs(tau: Tensor, Z: Tensor, u: Tensor = u) -> Tensor:
+                return self.model.dynamics(tau, Z, u)
+
+            x = self._step(rhs, tj, x, self.h)
+        return x
+
     def step(
         self, t: Tensor, X: Tensor, u1: Tensor, plants: NormalFormPlant | None = None
     ) -> tuple[Tensor, Tensor]:

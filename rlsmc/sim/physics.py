@@ -10,6 +10,7 @@ from rlsmc.control import NominalSMC, make_law, make_smc
 from rlsmc.dynamics.plants import NormalFormPlant, make_plants
 from rlsmc.dynamics.reference import Reference, make_reference
 from rlsmc.dynamics.uncertainty import make_uncertainty
+from rlsmc.runtime.errors import ConfigError
 from rlsmc.sim.coupled import CoupledPlants, make_coupled
 
 
@@ -35,6 +36,12 @@ def make_loop(
     stay eager: one compilation per batch size)."""
     control_law = make_law(law, cfg.smc, physics.true, physics.model, physics.smc)
     uncertainty = make_uncertainty(cfg.get("uncertainty"), physics.true)
+    features = list(cfg.env.features)
+    if "d_hat" in features and uncertainty.noise_std:
+        raise ConfigError(
+            f"env.features={features}: d_hat needs uncertainty.noise_std=0, not"
+            f" {uncertainty.noise_std:g} (it differences the true x_n)"
+        )
     return make_coupled(
         cfg.env,
         physics.true,

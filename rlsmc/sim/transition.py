@@ -6,6 +6,8 @@ truncated after `horizon` samples and terminated when the reward (bound_on=step,
 text) or the running return (bound_on=return, paper Algorithm 1) falls below `bound`, or when
 the plant diverges: a non-finite or out-of-bound state, or a non-finite action. A diverged
 copy's state is made finite (clamped at the bound) so nothing non-finite leaves the transition.
+With `estimate` it also gives d_hat, the time-delay estimate of the lumped uncertainty over the
+sample (the env.features entry d_hat, docs/training.md).
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from torch import Tensor
 
 from rlsmc.dynamics.plants.base import NormalFormPlant
 from rlsmc.dynamics.reference import Reference
-from rlsmc.sim.coupled import CoupledPlants
+from rlsmc.sim.coupled import ORIGINAL, CoupledPlants
 
 BOUND_ON = ("step", "return")
 
@@ -74,6 +76,7 @@ class Step:
     terminated: Tensor
     truncated: Tensor
     diverged: Tensor
+    d_hat: Tensor | None = None  # [B], with `estimate` (zero on a diverged copy)
 
 
 def transition(
@@ -88,11 +91,12 @@ def transition(
     stacked: NormalFormPlant | None = None,
     u1_charged: Tensor | None = None,
     reference: Reference | None = None,
+    estimate: bool = False,
 ) -> Step:
     """One sample from (t [B], X [B, 2, n]) under the held u1 [B] (law state z; `stacked`: per-copy
     truth parameters, CoupledPlants.randomised / with_truths; `reference`: per-copy reference);
     ret [B] and steps [B] are the episode's so far. `u1_charged` is what q_u·u1² charges when it
-    is not u1 itself (a model-based law's u − û)."""
+    is not u1 itself (a model-based law's u − û). `estimate`: also d_hat (Step.d_hat)."""
     u1_finite = torch.nan_to_num(u1, nan=0.0, posinf=0.0, neginf=0.0)
     t_next, X_next, z_next = plants.advance(t, X, u1_finite, z, plants=stacked, reference=reference)
     lim = rules.divergence_bound
@@ -102,6 +106,15 @@ def transition(
     X_next = X_next.clamp(-lim, lim)
     if z_next is not None:
         z_next = z_next.nan_to_num(lim, lim, -lim).clamp(-lim, lim)
+    d_hat = None
+    if estimate:
+        # Time-delay estimate of Δf + Δg·u (paper eq. 2) averaged over the sample: what the
+        # truth's x_n gained beyond the model's one-sample prediction from the same x under the
+        # same input (CoupledPlants.predict), per second. A controller knows both: it measures
+        # x_n and simulates the model.
+        pred = plants.predict(t, X[..., ORIGINAL, :], u1_finite, reference)
+        d_hat = (X_next[..., ORIGINAL, -1] - pred[..., -1]) / plants.ts
+        d_hat = torch.where(diverged, 0.0, d_hat.nan_to_num(0.0, 0.0, 0.0)).clamp(-lim, lim)
     e = plants.error(X_next)
     # A diverged copy's action is penalised at most at the bound, so q_u·u1² stays finite.
     charged = u1_finite if u1_charged is None else u1_charged
@@ -114,4 +127,4 @@ def transition(
         reading = reward if rules.bound_on == "step" else ret
         terminated |= reading < rules.bound
     truncated = (steps >= rules.horizon) & ~terminated
-    return Step(t_next, X_next, z_next, reward, ret, steps, terminated, truncated, diverged)
+    return Step(t_next, X_next, z_next, reward, ret, steps, terminated, truncated, diverged, d_hat)

@@ -1,11 +1,12 @@
 """The batched TorchRL environment over the coupled plants (paper Fig. 2).
 
 One env holds B independent copies (batch_size=[B]) of the pair (original plant, simplified
-closed loop). Action: u1 of shape [B, 1]. Observation: the error e = x − x̂ (optionally with x, x̂,
-the reference and t, in the order given by `features`). Reward at the next sample:
-r_k = −Σ q_i e_i(k+1)² − q_u u1(k)² (paper eq. 20). Episodes are truncated after `horizon`
-samples and terminated when the reward (bound_on=step, paper Sec. V text) or the running return
-(bound_on=return, paper Algorithm 1) falls below `bound`, or when the plant diverges.
+closed loop). Action: u1 of shape [B, 1]. Observation: the error e = x − x̂ (optionally with x,
+x̂, the reference, t, û and the uncertainty estimate d_hat, in the order given by `features`).
+Reward at the next sample: r_k = −Σ q_i e_i(k+1)² − q_u u1(k)² (paper eq. 20). Episodes are
+truncated after `horizon` samples and terminated when the reward (bound_on=step, paper Sec. V
+text) or the running return (bound_on=return, paper Algorithm 1) falls below `bound`, or when the
+plant diverges.
 With env.reference_draws each copy tracks its own reference, drawn per episode
 (rlsmc/dynamics/reference_draws.py).
 """
@@ -56,6 +57,8 @@ class CoupledPlantEnv(EnvBase):
         n = plants.order
         self.plants, self.horizon, self.bound, self.bound_on = plants, horizon, bound, bound_on
         self.features = tuple(features)
+        # d_hat (rlsmc/sim/observation.py) is carried in the tensordict from sample to sample.
+        self.estimate = "d_hat" in self.features
         self.rules = EpisodeRules.make(
             q, q_u, horizon, bound, bound_on, divergence_bound, plants.dtype
         )
@@ -77,6 +80,8 @@ class CoupledPlantEnv(EnvBase):
             extra["plant_params"] = Unbounded(
                 shape=(*B, len(self.ranges)), dtype=plants.dtype, device=device
             )
+        if self.estimate:
+            extra["d_hat"] = Unbounded(shape=(*B, 1), dtype=plants.dtype, device=device)
         if references is not None:
             extra["reference_params"] = Unbounded(
                 shape=(*B, references.width), dtype=plants.dtype, device=device
@@ -147,7 +152,12 @@ class CoupledPlantEnv(EnvBase):
             ret = torch.where(keep[:, None], tensordict["episode_return"], ret)
             steps = torch.where(keep[:, None], tensordict["step_count"], steps)
         false = torch.zeros(B, 1, dtype=torch.bool, device=self.device)
-        extra = {}
+        extra, d_hat = {}, None
+        if self.estimate:  # zero at an episode's start
+            d_hat = torch.zeros(B, dtype=self.plants.dtype, device=self.device)
+            if mask is not None and tensordict is not None and "d_hat" in tensordict.keys():
+                d_hat = torch.where(~mask.reshape(B), tensordict["d_hat"].reshape(B), d_hat)
+            extra["d_hat"] = d_hat.unsqueeze(-1)
         if self.ranges:
             dtype = self.plants.dtype
 
@@ -172,7 +182,7 @@ class CoupledPlantEnv(EnvBase):
             {
                 **extra,
                 "observation": observe(
-                    self.plants, self.features, t, X, self._noise(mask), reference
+                    self.plants, self.features, t, X, self._noise(mask), reference, d_hat
                 ),
                 "state": X,
                 "time": t.unsqueeze(-1),
@@ -202,13 +212,24 @@ class CoupledPlantEnv(EnvBase):
         ret = tensordict["episode_return"].squeeze(-1).to(self.plants.dtype)
         steps = tensordict["step_count"].squeeze(-1)
         s = transition(
-            self.plants, self.rules, t, X, u1, ret, steps, stacked=stacked, reference=reference
+            self.plants,
+            self.rules,
+            t,
+            X,
+            u1,
+            ret,
+            steps,
+            stacked=stacked,
+            reference=reference,
+            estimate=self.estimate,
         )
+        if self.estimate:
+            extra["d_hat"] = s.d_hat.unsqueeze(-1)
         return TensorDict(
             {
                 **extra,
                 "observation": observe(
-                    self.plants, self.features, s.t, s.X, self._noise(), reference
+                    self.plants, self.features, s.t, s.X, self._noise(), reference, s.d_hat
                 ),
                 "state": s.X,
                 "time": s.t.unsqueeze(-1),

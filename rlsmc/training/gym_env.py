@@ -52,7 +52,9 @@ class PlantGym(gym.Env):
         self.action_space = gym.spaces.Box(-action_bound, action_bound, (1,), np.float32)
 
     def _obs(self) -> np.ndarray:
-        obs = observe(self.loop, self.features, self.t, self.X, self.rng, self.reference)
+        obs = observe(
+            self.loop, self.features, self.t, self.X, self.rng, self.reference, self.d_hat
+        )
         return obs[0].numpy()
 
     def reset(self, seed=None, options=None):
@@ -71,6 +73,7 @@ class PlantGym(gym.Env):
         self.t = torch.zeros(1, dtype=self.loop.dtype)
         self.ret = torch.zeros(1, dtype=self.loop.dtype)
         self.steps = torch.zeros(1, dtype=torch.int64)
+        self.d_hat = None  # zero at an episode's start
         return self._obs(), {}
 
     def step(self, action):
@@ -85,7 +88,8 @@ class PlantGym(gym.Env):
             self.steps,
             stacked=self.stacked,
             reference=self.reference,
+            estimate="d_hat" in self.features,
         )
-        self.t, self.X, self.ret, self.steps = s.t, s.X, s.ret, s.steps
+        self.t, self.X, self.ret, self.steps, self.d_hat = s.t, s.X, s.ret, s.steps, s.d_hat
         info = {"diverged": bool(s.diverged[0]), "episode_return": float(s.ret[0])}
         return self._obs(), float(s.reward[0]), bool(s.terminated[0]), bool(s.truncated[0]), info
