@@ -185,13 +185,14 @@ def _complete(run_dir: Path) -> bool:
     "loss",
     # lr decay: rates set again after restore; a selection suite: each agent's best selection
     # key (a list, None before the first validation) restored; reference draws: the env's
-    # per-copy references restored
+    # per-copy references restored; d_hat: the env's carried uncertainty estimate restored
     [
         "ddpg",
         "td3",
         "ddpg optim.lr_decay_to=0.1",
         "ddpg trainer.selection_suite=validation",
         "ddpg +env.reference_draws={sine:{amplitude:[0.5,1.5]},smooth_step:{weight:0.5}}",
+        "ddpg env.features=[e,x,d_hat]",
     ],
 )
 def test_sigkill_then_resume_matches_uninterrupted(tmp_path, loss):
