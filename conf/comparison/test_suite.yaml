@@ -14,6 +14,8 @@
 suite: test
 rows:
   - {name: "recommended (`+exp=robust`; one population job)", runs: docs/results/robust/agent_*}
+  - {name: "recipe + d_hat (`+exp=robust_dhat`; E34, not the recipe by the validation rule)",
+     runs: docs/results/exploration_runs/dhat_pop5/agent_*}
   - {name: "previous recipe (no t for the critic; E19)", runs: docs/results/robust_e19/agent_*}
   - {name: "recipe before (q = [1, 1], 800 episodes)", runs: docs/results/robust_q11/seed_*}
   - {name: "recipe before, one population job", runs: docs/results/robust_population/agent_*}
