@@ -14,6 +14,7 @@ eval:
   horizon: 70
   settle_delta: 0.05
   reach_band: 0.05
+  compile: false
   starts:
     train_start:
     - 0.0
@@ -22,7 +23,7 @@ eval:
     - 2.0
     - -1.0
 paths:
-  output_dir: /work/main/docs/results/ablations/mismatch/0_mismatch=0_seed=0
+  output_dir: /work/explore/abl/mismatch/0_mismatch=0_seed=0
 plant:
   name: mass_spring_damper
   truth:
@@ -99,6 +100,7 @@ env:
   - ref
   divergence_bound: 1000.0
   compile: false
+  reference_draws: null
 actor:
   name: smc_head
   hidden:
@@ -108,7 +110,9 @@ actor:
   linear: 64
   squash: tanh
   mu_scale: 1.0
+  inputs: null
 critic:
+  inputs: null
   obs_hidden:
   - 512
   - 512
@@ -142,14 +146,24 @@ optim:
   weight_decay: 0.0
   grad_clip: null
   fused: true
+  lr_decay_to: 1.0
+  lr_decay_from: 0.5
   bf16_autocast: false
 trainer:
-  episodes: 60
+  episodes: 150
   updates_per_step: 1
   warmup_steps: 70
   eval_every: 5
   threshold_rms_e1: 0.1
   keep: best
+  selection_suite: null
+  selection_key:
+  - median_rms_e1
+  - p90_rms_e1
+  report_suites: []
+  population: 3
+  population_seeds: null
+  population_values: {}
   checkpoint_every: 10
   resume: null
   progress: false

@@ -12,6 +12,7 @@ eval:
   horizon: ${env.horizon}
   settle_delta: 0.05
   reach_band: 0.05
+  compile: false
   starts:
     train_start: ${env.x0}
     generalisation:
@@ -95,6 +96,7 @@ env:
   - ref
   divergence_bound: 1000.0
   compile: false
+  reference_draws: null
 actor:
   name: smc_head
   hidden:
@@ -104,7 +106,9 @@ actor:
   linear: 64
   squash: tanh
   mu_scale: 1.0
+  inputs: null
 critic:
+  inputs: null
   obs_hidden:
   - 512
   - 512
@@ -138,14 +142,24 @@ optim:
   weight_decay: 0.0
   grad_clip: null
   fused: true
+  lr_decay_to: 1.0
+  lr_decay_from: 0.5
   bf16_autocast: false
 trainer:
-  episodes: 60
+  episodes: 150
   updates_per_step: 1
   warmup_steps: 70
   eval_every: 5
   threshold_rms_e1: 0.1
   keep: best
+  selection_suite: null
+  selection_key:
+  - median_rms_e1
+  - p90_rms_e1
+  report_suites: []
+  population: 3
+  population_seeds: null
+  population_values: {}
   checkpoint_every: 10
   resume: null
   progress: false

@@ -1,22 +1,11 @@
 hydra:
   run:
-    dir: outputs/runs/${now:%Y-%m-%d}/${now:%H-%M-%S}_${hydra.job.override_dirname}
+    dir: /work/explore/abl/mismatch/0_mismatch=0_seed=0
   sweep:
-    dir: docs/results/ablations/mismatch
+    dir: outputs/ablations/mismatch/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra.job.num}_mismatch=${plant.mismatch}_seed=${seed}
   launcher:
-    _target_: hydra_plugins.hydra_joblib_launcher.joblib_launcher.JoblibLauncher
-    n_jobs: 2
-    backend: loky
-    prefer: processes
-    require: null
-    verbose: 0
-    timeout: null
-    pre_dispatch: 2*n_jobs
-    batch_size: auto
-    temp_folder: null
-    max_nbytes: null
-    mmap_mode: r
+    _target_: hydra._internal.core_plugins.basic_launcher.BasicLauncher
   sweeper:
     _target_: hydra._internal.core_plugins.basic_sweeper.BasicSweeper
     max_batch_size: null
@@ -117,30 +106,28 @@ hydra:
       - file
     disable_existing_loggers: false
   env: {}
-  mode: MULTIRUN
+  mode: RUN
   searchpath: []
   callbacks:
     sweep_failures:
-      _target_: rlsmc.cli.SweepFailures
+      _target_: rlsmc.runtime.cli.SweepFailures
   output_subdir: .hydra
   overrides:
     hydra:
-    - hydra/launcher=local
-    - hydra.launcher.n_jobs=2
-    - hydra.sweep.dir=docs/results/ablations/mismatch
-    - hydra.mode=MULTIRUN
+    - hydra.run.dir='/work/explore/abl/mismatch/0_mismatch=0_seed=0'
+    - hydra.mode=RUN
     task:
+    - +exp=ablate_mismatch
     - plant.mismatch=0
     - seed=0
-    - +exp=ablate_mismatch
-    - trainer.progress=False
-    - trainer.episodes=60
+    - trainer.population=3
+    - trainer.progress=false
   job:
     name: train
     chdir: false
-    override_dirname: +exp=ablate_mismatch,plant.mismatch=0,seed=0,trainer.episodes=60,trainer.progress=False
-    id: train_0
-    num: 0
+    override_dirname: +exp=ablate_mismatch,plant.mismatch=0,seed=0,trainer.population=3,trainer.progress=false
+    id: ???
+    num: ???
     config_name: train
     env_set: {}
     env_copy: []
@@ -154,18 +141,18 @@ hydra:
   runtime:
     version: 1.3.8
     version_base: '1.3'
-    cwd: /work/main
+    cwd: /work/explore/code23
     config_sources:
     - path: hydra.conf
       schema: pkg
       provider: hydra
-    - path: /work/main/conf
+    - path: /work/explore/code23/conf
       schema: file
       provider: main
     - path: ''
       schema: structured
       provider: schema
-    output_dir: /work/main/docs/results/ablations/mismatch/0_mismatch=0_seed=0
+    output_dir: /work/explore/abl/mismatch/0_mismatch=0_seed=0
     choices:
       exp: ablate_mismatch
       figures: default
@@ -189,6 +176,6 @@ hydra:
       hydra/hydra_help: default
       hydra/help: default
       hydra/sweeper: basic
-      hydra/launcher: local
+      hydra/launcher: basic
       hydra/output: default
   verbose: false

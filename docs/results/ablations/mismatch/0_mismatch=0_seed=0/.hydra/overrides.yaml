@@ -1,5 +1,5 @@
+- +exp=ablate_mismatch
 - plant.mismatch=0
 - seed=0
-- +exp=ablate_mismatch
-- trainer.progress=False
-- trainer.episodes=60
+- trainer.population=3
+- trainer.progress=false

@@ -1,0 +1,4 @@
+- +exp=ablate_mismatch
+- plant.mismatch=0.25
+- trainer.progress=false
+- seed=2

@@ -1,0 +1,5 @@
+- +exp=ablate_mismatch
+- plant.mismatch=1.5
+- seed=0
+- trainer.population=3
+- trainer.progress=false

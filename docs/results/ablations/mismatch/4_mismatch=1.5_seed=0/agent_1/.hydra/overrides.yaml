@@ -1,0 +1,4 @@
+- +exp=ablate_mismatch
+- plant.mismatch=1.5
+- trainer.progress=false
+- seed=1

@@ -1,5 +1,0 @@
-- plant.mismatch=0.5
-- seed=1
-- +exp=ablate_mismatch
-- trainer.progress=False
-- trainer.episodes=60
