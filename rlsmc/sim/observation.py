@@ -7,7 +7,7 @@ the desired state at the next sample, which a correction held over the sample ha
 plant to (docs/training.md, what a held correction can reach). A deployed controller simulates
 x̂ anyway; the feature is its one-sample preview, not information about the true plant.
 
-d_hat is the time-delay estimate of the lumped uncertainty Δf + Δg·u (paper eq. 2) over the last
+d_hat is the time-delay estimate of the lumped uncertainty Δf + Δg·u (paper eq. 1) over the last
 sample: (x_n(t) − the model's prediction of it from x(t − ts) under the applied input) / ts
 (rlsmc/sim/transition.py; zero at an episode's start). Through it the policy sees the plant it
 meets, not only the one it was trained on: the correction that cancels it, −d_hat / g, is what

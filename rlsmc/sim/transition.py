@@ -108,7 +108,7 @@ def transition(
         z_next = z_next.nan_to_num(lim, lim, -lim).clamp(-lim, lim)
     d_hat = None
     if estimate:
-        # Time-delay estimate of Δf + Δg·u (paper eq. 2) averaged over the sample: what the
+        # Time-delay estimate of Δf + Δg·u (paper eq. 1) averaged over the sample: what the
         # truth's x_n gained beyond the model's one-sample prediction from the same x under the
         # same input (CoupledPlants.predict), per second. A controller knows both: it measures
         # x_n and simulates the model.
