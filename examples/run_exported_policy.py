@@ -148,20 +148,16 @@ def main(argv=None) -> int:
         k4 = rhs(params, t + h, x + h * k3, u)
         return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
 
-    def preview(t, xh):  # x̂ one sample ahead: the simplified closed loop alone
+    def predict(t, x, u1=None):  # the model's x one sample ahead under û (+ u1 held)
         for j in range(substeps):
-            xh = rk4(model, t + j * h, xh, u_hat(t + j * h, xh))
-        return xh
-
-    def predict(t, x, u1):  # the model's x one sample ahead under û + u1, from the plant's x
-        for j in range(substeps):
-            x = rk4(model, t + j * h, x, u_hat(t + j * h, x) + u1)
+            u = u_hat(t + j * h, x)
+            x = rk4(model, t + j * h, x, u if u1 is None else u + u1)
         return x
 
     def observe(t, x, xh, d_hat):
         parts = {"e": x - xh, "x": x, "x_hat": xh, "ref": reference(cfg["reference"], t, n)}
         if "x_hat_next" in meta["features"]:
-            parts["x_hat_next"] = preview(t, xh)
+            parts["x_hat_next"] = predict(t, xh)  # x̂ one sample ahead: the model's loop alone
         parts["t"], parts["u_hat"] = np.array([t]), np.array([u_hat(t, x)])
         parts["d_hat"] = np.array([d_hat])
         return np.concatenate([parts[f] for f in meta["features"]]).astype(np.float32)

@@ -46,8 +46,19 @@ def _policy(obs: torch.Tensor) -> torch.Tensor:
     return 0.7 * torch.sin(3.0 * obs[:, 0] + obs[:, -2]) - 0.2 * obs[:, 1]
 
 
-def _d_hat_column(features) -> int:
-    return observation_layout(features, 2).index("d_hat")
+D_HAT = observation_layout(FEATURES, 2).index("d_hat")
+
+
+def _observations(loop, x0, horizon, q=(1.0, 1.0), q_u=0.0) -> torch.Tensor:
+    """What `_policy` observes along the rollout from x0 (x̂0 = x0): [B, horizon + 1, obs]."""
+    seen = []
+
+    def policy(obs):
+        seen.append(obs)
+        return _policy(obs)
+
+    rollout(loop, policy, x0, x0.clone(), horizon, FEATURES, list(q), q_u)
+    return torch.stack(seen, dim=1)
 
 
 def test_d_hat_is_the_analytic_estimate_of_a_matched_disturbance():
@@ -55,15 +66,10 @@ def test_d_hat_is_the_analytic_estimate_of_a_matched_disturbance():
     unc = cfg.uncertainty.disturbance
     g, lam, ts, N = 2.0, 2.0, loop.ts, loop.substeps
     h = ts / N
-    seen = []
-
-    def policy(obs):
-        seen.append(obs[:, _d_hat_column(FEATURES)].double())
-        return _policy(obs)
-
     x0 = torch.tensor([[0.3, -0.2], [1.5, 0.4]], dtype=torch.float64)
-    rollout(loop, policy, x0, x0.clone(), 12, FEATURES, [1.0, 1.0], 0.0)
-    got = torch.stack(seen, dim=1)  # [B, 13]: sample k's d_hat covers [t_{k-1}, t_k]
+    got = _observations(loop, x0, 12)[
+        ..., D_HAT
+    ].double()  # [B, 13]: sample k's covers t_{k-1}..t_k
     assert torch.equal(got[:, 0], torch.zeros(2))  # nothing to estimate at the start
     for k in range(1, 13):
         delta = 0.0
@@ -77,15 +83,8 @@ def test_d_hat_is_the_analytic_estimate_of_a_matched_disturbance():
 
 def test_d_hat_is_zero_when_the_truth_is_the_model():
     _, loop = _loop(["+exp=paper", f"env.features=[{','.join(FEATURES)}]", "plant.mismatch=0"])
-    seen = []
-
-    def policy(obs):
-        seen.append(obs[:, _d_hat_column(FEATURES)])
-        return _policy(obs)
-
     x0 = torch.tensor([[0.0, 0.0], [2.0, -1.0], [-1.0, 1.5]], dtype=torch.float64)
-    rollout(loop, policy, x0, x0.clone(), 20, FEATURES, [1.0, 1.0], 0.0)
-    assert torch.stack(seen).abs().max() <= 1e-9
+    assert _observations(loop, x0, 20)[..., D_HAT].abs().max() <= 1e-9
 
 
 def test_the_env_and_the_rollout_carry_the_same_d_hat():
@@ -101,17 +100,10 @@ def test_the_env_and_the_rollout_carry_the_same_d_hat():
         td = env.step(td)["next"]
         from_env.append(td["observation"])
     from_env = torch.cat(from_env)
-    seen = []
-
-    def policy(obs):
-        seen.append(obs)
-        return _policy(obs)
-
     x0 = torch.tensor([list(cfg.env.x0)], dtype=torch.float64)
-    rollout(loop, policy, x0, x0.clone(), 10, FEATURES, list(cfg.env.q), float(cfg.env.q_u))
-    from_rollout = torch.cat(seen)
+    from_rollout = _observations(loop, x0, 10, cfg.env.q, float(cfg.env.q_u))[0]
     torch.testing.assert_close(from_env, from_rollout, rtol=0, atol=0)
-    assert from_env[1:, _d_hat_column(FEATURES)].abs().min() > 0.01
+    assert from_env[1:, D_HAT].abs().min() > 0.01
 
 
 def test_the_gym_env_carries_the_same_d_hat():
@@ -126,12 +118,6 @@ def test_the_gym_env_carries_the_same_d_hat():
         u1 = _policy(from_gym[-1][None]).numpy()
         obs, *_ = gym_env.step(u1)
         from_gym.append(torch.from_numpy(obs))
-    seen = []
-
-    def policy(obs):
-        seen.append(obs[0])
-        return _policy(obs)
-
     x0 = torch.tensor([list(cfg.env.x0)], dtype=torch.float64)
-    rollout(loop, policy, x0, x0.clone(), 10, FEATURES, list(cfg.env.q), float(cfg.env.q_u))
-    torch.testing.assert_close(torch.stack(from_gym), torch.stack(seen), rtol=0, atol=0)
+    from_rollout = _observations(loop, x0, 10, cfg.env.q, float(cfg.env.q_u))[0]
+    torch.testing.assert_close(torch.stack(from_gym), from_rollout, rtol=0, atol=0)

@@ -165,27 +165,20 @@ class CoupledPlants:
     def preview(self, t: Tensor, X: Tensor, reference: Reference | None = None) -> Tensor:
         """x̂ at t + ts, shape [B, n]: the simplified closed loop advanced one sample on its own
         (its input û(t, x̂) reads neither the original plant nor u1: the row `advance` gives)."""
-        xh = X[..., SIMPLIFIED, :]
-        for j in range(self.substeps):
-            tj = t + j * self.h
-            u = self.smc.control(tj, xh, reference)
-
-            def rhs(tau: Tensor, Z: Tensor, u: Tensor = u) -> Tensor:
-                return self.model.dynamics(tau, Z, u)
-
-            xh = self._step(rhs, tj, xh, self.h)
-        return xh
+        return self.predict(t, X[..., SIMPLIFIED, :], None, reference)
 
     def predict(
-        self, t: Tensor, x: Tensor, u1: Tensor, reference: Reference | None = None
+        self, t: Tensor, x: Tensor, u1: Tensor | None, reference: Reference | None = None
     ) -> Tensor:
-        """The model's x at t + ts, shape [B, n]: the simplified plant started at the original
-        plant's x [B, n] and driven as the original plant is under the nominal law, û(t, x)
-        recomputed every substep on its own path + u1 held (the sample `advance` simulates, with
-        the model in place of the truth and no uncertainty models: what the design knows)."""
+        """The model's x at t + ts, shape [B, n], from x [B, n] under the nominal law, û(t, x)
+        recomputed every substep on the model's own path, + u1 held (None: û alone, `preview`).
+        From the original plant's x it is the sample `advance` simulates, with the model in
+        place of the truth and no uncertainty models: what the design knows."""
         for j in range(self.substeps):
             tj = t + j * self.h
-            u = self.smc.control(tj, x, reference) + u1
+            u = self.smc.control(tj, x, reference)
+            if u1 is not None:
+                u = u + u1
 
             def rhs(tau: Tensor, Z: Tensor, u: Tensor = u) -> Tensor:
                 return self.model.dynamics(tau, Z, u)
