@@ -17,6 +17,10 @@
 #    the test suite is evaluated once on it (metrics.json: final.suites.test), never selects.
 #    (Selecting by p90 over a validation suite with the region's corners was worse on the test
 #    suite: docs/results/exploration.md, seventh session.)
+# 7. both networks observe d_hat, the last sample's time-delay estimate of the lumped uncertainty
+#    (docs/training.md): the policy sees what the plant it meets did, not only its state (E34;
+#    adopted over E31, the same without d_hat, on fresh seeds 5-9 by the rule written before they
+#    ran: validation p90 IQM 0.036 against 0.052, the medians' intervals overlapping).
 # Not here: reference draws (env.reference_draws), which stalled learning with the l2 critic loss
 # (exploration.md, E3-E9: heavy-tailed returns); with loss.loss_function=smooth_l1 three of five
 # seeds learn with them at 800 episodes and track other references best (E21); with t for the
@@ -27,7 +31,7 @@ defaults:
   - override /uncertainty: randomise
   - _self_
 env:
-  features: [e, x, x_hat, ref, t]
+  features: [e, x, x_hat, ref, t, d_hat]
   x0_low: [-2.0, -2.0]
   x0_high: [2.0, 2.0]
   batch_size: 8
@@ -35,7 +39,7 @@ env:
 uncertainty:
   randomise: {m: [0.72, 0.88], c_quad: [1.76, 2.64], k: [4.95, 6.05], b: [1.2, 1.8]}
 actor:
-  inputs: [e, x, x_hat, ref]
+  inputs: [e, x, x_hat, ref, d_hat]
 trainer:
   episodes: 1600
   updates_per_step: 8
@@ -46,4 +50,4 @@ trainer:
   progress: true
 figures:
   write: true
-tags: [robust]
+tags: [robust, d_hat]
