@@ -96,7 +96,7 @@ results-robust: $(STAMP)
 # observes (its critic's t left out: SB3's policy and critic share one observation).
 results-peers: $(STAMP)
 	$(BIN)/python scripts/train_peer.py -m +exp=robust seed=$(SEEDS) peer=td3,sac env.batch_size=8 \
-		'env.features=[e,x,x_hat,ref]' \
+		'env.features=[e,x,x_hat,ref,d_hat]' \
 		+peer.kwargs.gradient_steps=8 trainer.progress=false hydra.sweep.dir=docs/results/peers \
 		'hydra.sweep.subdir=$${peer.algo}/seed_$${seed}'
 

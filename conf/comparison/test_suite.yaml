@@ -13,10 +13,10 @@
 # The test suite is for reporting only: nothing here selects a policy.
 suite: test
 rows:
-  - {name: "recommended (`+exp=robust`; one population job)", runs: docs/results/robust/agent_*}
-  - {name: "recipe + d_hat (`+exp=robust_dhat`; E34, not the recipe by the validation rule)",
-     runs: docs/results/exploration_runs/dhat_pop5/agent_*}
-  - {name: "previous recipe (no t for the critic; E19)", runs: docs/results/robust_e19/agent_*}
+  - {name: "recommended (`+exp=robust`, with d_hat: E34; one population job)",
+     runs: docs/results/robust/agent_*}
+  - {name: "previous recipe (no d_hat: E31)", runs: docs/results/robust_e31/agent_*}
+  - {name: "E19 (neither d_hat nor t for the critic)", runs: docs/results/robust_e19/agent_*}
   - {name: "recipe before (q = [1, 1], 800 episodes)", runs: docs/results/robust_q11/seed_*}
   - {name: "recipe before, one population job", runs: docs/results/robust_population/agent_*}
   - {name: "paper (`+exp=paper`)", runs: docs/results/paper/seed_*}

@@ -1,7 +1,7 @@
 # @package _global_
-# The name E34 (docs/results/exploration.md) was trained under before it became the recipe: the
-# committed runs of docs/results/robust/ record `+exp=robust_dhat` in their overrides, and this
-# keeps them replayable (tests/test_committed_results.py). It is `+exp=robust`, nothing more.
+# The name E34's confirmation on seeds 5-9 and E35 (docs/results/exploration.md) were trained
+# under, before d_hat joined the recipe: `+exp=robust`, nothing more, kept so that their
+# recorded commands still run.
 defaults:
   - robust
   - _self_

@@ -109,6 +109,7 @@ env:
   - x_hat
   - ref
   - t
+  - d_hat
   divergence_bound: 1000.0
   compile: false
   reference_draws: null
@@ -125,6 +126,7 @@ actor:
   - x
   - x_hat
   - ref
+  - d_hat
 critic:
   inputs: null
   obs_hidden:

@@ -21,7 +21,7 @@ eval:
     - 2.0
     - -1.0
 paths:
-  output_dir: /work/explore/e31_recipe_tcritic_pop5/agent_3
+  output_dir: /work/explore/e34_dhat_pop5/agent_3
 plant:
   name: mass_spring_damper
   truth:
@@ -113,6 +113,7 @@ env:
   - x_hat
   - ref
   - t
+  - d_hat
   divergence_bound: 1000.0
   compile: false
   reference_draws: null
@@ -129,6 +130,7 @@ actor:
   - x
   - x_hat
   - ref
+  - d_hat
 critic:
   inputs: null
   obs_hidden:

@@ -1,6 +1,6 @@
 hydra:
   run:
-    dir: /work/explore/e31_recipe_tcritic_pop5
+    dir: /work/explore/e34_dhat_pop5
   sweep:
     dir: outputs/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
     subdir: ${hydra.job.num}_${hydra.job.override_dirname}
@@ -112,19 +112,19 @@ hydra:
   output_subdir: .hydra
   overrides:
     hydra:
-    - hydra.run.dir=/work/explore/e31_recipe_tcritic_pop5
+    - hydra.run.dir=/work/explore/e34_dhat_pop5
     - hydra.mode=RUN
     task:
     - +exp=robust
-    - env.features=[e,x,x_hat,ref,t]
-    - actor.inputs=[e,x,x_hat,ref]
+    - env.features=[e,x,x_hat,ref,t,d_hat]
+    - actor.inputs=[e,x,x_hat,ref,d_hat]
     - trainer.population=5
-    - trainer.checkpoint_every=160
     - trainer.progress=false
+    - trainer.checkpoint_every=160
   job:
     name: train
     chdir: false
-    override_dirname: +exp=robust,actor.inputs=[e,x,x_hat,ref],env.features=[e,x,x_hat,ref,t],trainer.checkpoint_every=160,trainer.population=5,trainer.progress=false
+    override_dirname: +exp=robust,actor.inputs=[e,x,x_hat,ref,d_hat],env.features=[e,x,x_hat,ref,t,d_hat],trainer.checkpoint_every=160,trainer.population=5,trainer.progress=false
     id: ???
     num: ???
     config_name: train
@@ -140,18 +140,18 @@ hydra:
   runtime:
     version: 1.3.8
     version_base: '1.3'
-    cwd: /work/explore/code20
+    cwd: /work/explore/code24
     config_sources:
     - path: hydra.conf
       schema: pkg
       provider: hydra
-    - path: /work/explore/code20/conf
+    - path: /work/explore/code24/conf
       schema: file
       provider: main
     - path: ''
       schema: structured
       provider: schema
-    output_dir: /work/explore/e31_recipe_tcritic_pop5
+    output_dir: /work/explore/e34_dhat_pop5
     choices:
       exp: robust
       figures: default

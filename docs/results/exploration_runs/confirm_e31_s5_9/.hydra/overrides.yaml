@@ -1,0 +1,5 @@
+- +exp=robust
+- seed=5
+- trainer.population=5
+- trainer.progress=false
+- trainer.checkpoint_every=160

@@ -1,0 +1,4 @@
+- +exp=robust
+- trainer.progress=false
+- trainer.checkpoint_every=160
+- seed=7

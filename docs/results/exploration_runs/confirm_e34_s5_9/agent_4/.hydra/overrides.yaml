@@ -1,0 +1,4 @@
+- +exp=robust_dhat
+- trainer.progress=false
+- trainer.checkpoint_every=160
+- seed=9

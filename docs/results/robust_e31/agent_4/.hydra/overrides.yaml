@@ -1,0 +1,6 @@
+- +exp=robust
+- env.features=[e,x,x_hat,ref,t]
+- actor.inputs=[e,x,x_hat,ref]
+- trainer.checkpoint_every=160
+- trainer.progress=false
+- seed=4
