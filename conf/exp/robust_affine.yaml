@@ -12,6 +12,7 @@ env:
 trainer:
   episodes: 800
 actor:
+  inputs: [e, x, x_hat, ref]  # robust's, before d_hat joined it
   hidden: [64, 64]
   linear: 16
 critic:
