@@ -141,3 +141,37 @@ def test_resume_with_another_config_is_refused(tmp_path):
     assert proc.wait(timeout=120) == 2
     err = proc.stderr.read().strip().splitlines()
     assert len(err) == 1 and err[0].startswith("rlsmc: error: ") and "env.q_u=0.5" in err[0]
+
+
+def test_a_finished_run_trained_on_ends_like_the_longer_run(reference, tmp_path):
+    """trainer.episodes may grow on resume: a finished 4-episode run trained on to 8 episodes
+    ends exactly like the uninterrupted 8-episode run (the learning rates are constant)."""
+    run_dir = tmp_path / "run"
+    proc = _train("trainer.episodes=4", f"hydra.run.dir={run_dir}")
+    assert proc.wait(timeout=300) == 0, proc.stderr.read()
+    assert _result(run_dir)["episodes"] == 4
+    resumed = _train(f"trainer.resume={run_dir}", f"hydra.run.dir={tmp_path / 'r'}")
+    assert resumed.wait(timeout=300) == 0, resumed.stderr.read()
+    assert _result(run_dir) == reference
+
+
+@pytest.mark.parametrize(
+    ("first", "then", "rule"),
+    [
+        (["trainer.episodes=2"], ["trainer.episodes=1"], "below the checkpoint's 2"),
+        (
+            ["trainer.episodes=2", "optim.lr_decay_to=0.5"],
+            ["optim.lr_decay_to=0.5"],
+            "learning-rate schedule depends on it",
+        ),
+    ],
+    ids=["shrunk", "decaying-rate"],
+)
+def test_a_budget_that_cannot_change_is_refused(tmp_path, first, then, rule):
+    run_dir = tmp_path / "run"
+    proc = _train(f"hydra.run.dir={run_dir}", *first)
+    assert proc.wait(timeout=300) == 0, proc.stderr.read()
+    proc = _train(f"trainer.resume={run_dir}", *then, f"hydra.run.dir={tmp_path / 'r'}")
+    assert proc.wait(timeout=120) == 2
+    err = proc.stderr.read().strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("rlsmc: error: trainer.episodes=") and rule in err[0]

@@ -20,6 +20,7 @@ import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
 
+from rlsmc.agent.lr_schedule import decays
 from rlsmc.runtime.errors import ConfigError
 from rlsmc.runtime.hparams import flat_config
 from rlsmc.runtime.io import atomic_open, first_line, load_refusal
@@ -42,6 +43,7 @@ KEYS = (
 
 # Settings that may differ between a run and its resumption.
 RESUMABLE_DIFFS = ("trainer.resume", "trainer.progress", "paths.output_dir", "logger")
+BUDGET = "trainer.episodes"  # may grow on resume: check_extended_budget
 
 
 def training_state(cfg, agent, env, carrier: TensorDictBase, counters, best: dict) -> dict:
@@ -100,10 +102,14 @@ def restore_training(
 
 
 def check_resumable(saved_config: dict, cfg) -> None:
-    """A resumed run must use the checkpoint's configuration (but RESUMABLE_DIFFS)."""
+    """A resumed run must use the checkpoint's configuration (but RESUMABLE_DIFFS), except that
+    trainer.episodes may grow (check_extended_budget)."""
     now = flat_config(cfg)
     for key in sorted(set(now) | set(saved_config)):
         if key.startswith(RESUMABLE_DIFFS):
+            continue
+        if key == BUDGET and key in saved_config and now.get(key) != saved_config[key]:
+            check_extended_budget(saved_config[key], cfg)
             continue
         if key not in saved_config:
             raise ConfigError(
@@ -115,6 +121,25 @@ def check_resumable(saved_config: dict, cfg) -> None:
                 f"{key}={now.get(key)!r}: differs from the checkpoint's {saved_config[key]!r}; "
                 "a resumed run must use the same configuration"
             )
+
+
+def check_extended_budget(saved_episodes: int, cfg) -> None:
+    """A run trained on past its budget: trainer.episodes may grow on resume when nothing the run
+    has done depends on it, so that the resumed run ends exactly like one given the larger budget
+    from the start. Only the learning-rate schedule reads it (optim.lr_decay_*: its decay starts
+    at lr_decay_from x trainer.episodes); the loop's end and the progress bar are the others."""
+    episodes = int(cfg.trainer.episodes)
+    if episodes < int(saved_episodes):
+        raise ConfigError(
+            f"{BUDGET}={episodes}: below the checkpoint's {saved_episodes}; a resumed run may"
+            " only extend its budget"
+        )
+    if decays(cfg.optim):
+        raise ConfigError(
+            f"{BUDGET}={episodes}: differs from the checkpoint's {saved_episodes}, and with"
+            f" optim.lr_decay_to={cfg.optim.lr_decay_to} the learning-rate schedule depends on"
+            " it; a resumed run with a decaying rate must keep its budget"
+        )
 
 
 def _buffer_state(buffer) -> dict:
