@@ -220,7 +220,6 @@ def test_sigkill_then_resume_matches_uninterrupted(tmp_path, loss):
     assert _results(run_dir) == _results(ref)
 
 
-
 def test_a_finished_population_trained_on_ends_like_the_longer_one(tmp_path):
     """trainer.episodes may grow on resume (rlsmc/training/checkpoint.py): a finished 4-episode
     population trained on to 8 ends, agent by agent, like the uninterrupted 8-episode one."""
@@ -234,6 +233,7 @@ def test_a_finished_population_trained_on_ends_like_the_longer_one(tmp_path):
     proc = _train(f"trainer.resume={run_dir}", f"hydra.run.dir={tmp_path / 'r'}")
     assert proc.wait(timeout=300) == 0, proc.stderr.read()
     assert _results(run_dir) == _results(ref)
+
 
 def test_a_sweep_of_populations_is_tabulated_per_agent(tmp_path):
     sweep = tmp_path / "sweep"
