@@ -126,8 +126,8 @@ def check_resumable(saved_config: dict, cfg) -> None:
 def check_extended_budget(saved_episodes: int, cfg) -> None:
     """A run trained on past its budget: trainer.episodes may grow on resume when nothing the run
     has done depends on it, so that the resumed run ends exactly like one given the larger budget
-    from the start. Only the learning-rate schedule reads it (optim.lr_decay_*: its decay starts
-    at lr_decay_from x trainer.episodes); the loop's end and the progress bar are the others."""
+    from the start. Besides the loop's end (and the progress bar's total) only the learning-rate
+    schedule reads it (optim.lr_decay_*: its decay starts at lr_decay_from x trainer.episodes)."""
     episodes = int(cfg.trainer.episodes)
     if episodes < int(saved_episodes):
         raise ConfigError(
