@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pytest
 import torch
+from omegaconf import OmegaConf
 
 from rlsmc.agent.ensemble import agent_state
 from rlsmc.training.population import PopulationTrainer
@@ -233,6 +234,10 @@ def test_a_finished_population_trained_on_ends_like_the_longer_one(tmp_path):
     proc = _train(f"trainer.resume={run_dir}", f"hydra.run.dir={tmp_path / 'r'}")
     assert proc.wait(timeout=300) == 0, proc.stderr.read()
     assert _results(run_dir) == _results(ref)
+    for d in (run_dir, *(run_dir / f"agent_{k}" for k in range(3))):  # the budget recorded
+        assert OmegaConf.load(d / "config.resolved.yaml").trainer.episodes == 8
+        overrides = [str(o) for o in OmegaConf.load(d / ".hydra" / "overrides.yaml")]
+        assert "trainer.episodes=8" in overrides and "trainer.episodes=4" not in overrides
 
 
 def test_a_sweep_of_populations_is_tabulated_per_agent(tmp_path):

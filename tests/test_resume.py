@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 import torch
+from omegaconf import OmegaConf
 
 from .conftest import ROOT
 
@@ -153,6 +154,17 @@ def test_a_finished_run_trained_on_ends_like_the_longer_run(reference, tmp_path)
     resumed = _train(f"trainer.resume={run_dir}", f"hydra.run.dir={tmp_path / 'r'}")
     assert resumed.wait(timeout=300) == 0, resumed.stderr.read()
     assert _result(run_dir) == reference
+    # the dir records the budget it ended with, as if started with it
+    _assert_budget_recorded(run_dir, 8)
+
+
+def _assert_budget_recorded(run_dir: Path, episodes: int) -> None:
+    for name in ("config.resolved.yaml", ".hydra/config.yaml"):
+        assert OmegaConf.load(run_dir / name).trainer.episodes == episodes
+    overrides = [str(o) for o in OmegaConf.load(run_dir / ".hydra" / "overrides.yaml")]
+    assert [o for o in overrides if o.startswith("trainer.episodes=")] == [
+        f"trainer.episodes={episodes}"
+    ]
 
 
 @pytest.mark.parametrize(

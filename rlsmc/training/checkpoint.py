@@ -18,12 +18,14 @@ from typing import Any
 
 import numpy as np
 import torch
+from omegaconf import OmegaConf
 from tensordict import TensorDict, TensorDictBase
 
 from rlsmc.agent.lr_schedule import decays
 from rlsmc.runtime.errors import ConfigError
 from rlsmc.runtime.hparams import flat_config
 from rlsmc.runtime.io import atomic_open, first_line, load_refusal
+from rlsmc.runtime.provenance import RESOLVED
 
 FILENAME = "checkpoint.pt"
 # What training_state holds and restore_training reads back.
@@ -140,6 +142,29 @@ def check_extended_budget(saved_episodes: int, cfg) -> None:
             f" optim.lr_decay_to={cfg.optim.lr_decay_to} the learning-rate schedule depends on"
             " it; a resumed run with a decaying rate must keep its budget"
         )
+
+
+def record_budget(run_dir: str | Path, saved_config: dict, cfg) -> None:
+    """A run trained on past its budget says so in its dir, as if it had been started with it
+    (which it ends exactly like): trainer.episodes in config.resolved.yaml and .hydra/config.yaml
+    set to the new budget, `trainer.episodes=<new>` in .hydra/overrides.yaml (what report.py
+    labels its configuration by). Nothing when the budget is unchanged."""
+    episodes = int(cfg.trainer.episodes)
+    if saved_config.get(BUDGET) in (None, episodes):
+        return
+    run_dir = Path(run_dir)
+    for name in (RESOLVED, ".hydra/config.yaml"):
+        path = run_dir / name
+        if path.is_file():
+            config = OmegaConf.load(path)
+            OmegaConf.update(config, BUDGET, episodes)
+            with atomic_open(path) as fh:
+                fh.write(OmegaConf.to_yaml(config))
+    path = run_dir / ".hydra" / "overrides.yaml"
+    if path.is_file():
+        kept = [o for o in OmegaConf.load(path) if str(o).split("=", 1)[0].lstrip("+~") != BUDGET]
+        with atomic_open(path) as fh:
+            fh.write(OmegaConf.to_yaml(OmegaConf.create([*kept, f"{BUDGET}={episodes}"])))
 
 
 def _buffer_state(buffer) -> dict:

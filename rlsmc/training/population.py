@@ -44,6 +44,7 @@ from rlsmc.config.schema import validate_config
 from rlsmc.reporting.runs import POPULATION as MARKER  # report.py skips the dir
 from rlsmc.runtime.io import write_json
 from rlsmc.sim.physics import make_loop, make_physics
+from rlsmc.training.checkpoint import record_budget
 from rlsmc.training.env import make_env
 from rlsmc.training.population_checkpoint import (
     load_population,
@@ -78,6 +79,8 @@ class PopulationTrainer:
         self.cfg, K = cfg, population_size(cfg)
         resume = load_population(cfg.trainer.resume, cfg) if cfg.trainer.resume else None
         self.out = Path(cfg.trainer.resume) if resume is not None else Path(cfg.paths.output_dir)
+        if resume is not None:
+            record_budget(self.out, resume["config"], cfg)
         self.device = torch.device(cfg.device)
         configs = agent_configs(cfg, self.out)
         nominal = nominal_rollouts(cfg, configs)  # every agent's, one rollout
@@ -86,6 +89,8 @@ class PopulationTrainer:
         for k, acfg in enumerate(configs):
             if resume is None:
                 write_agent_dir(self.out, cfg, acfg, k)
+            else:  # a budget extended on resume, recorded where each agent's run is read
+                record_budget(acfg.paths.output_dir, resume["config"], cfg)
             at = resume["agents"][k]["counters"]["env_steps"] if resume is not None else None
             self.agents.append(AgentRun(acfg, resumed_at=at, nominal_trajs=nominal[k]))
             # where the single run's loop would start drawing its OU noise

@@ -40,6 +40,7 @@ from rlsmc.sim.physics import make_loop, make_physics
 from rlsmc.training.checkpoint import (
     check_resumable,
     load_checkpoint,
+    record_budget,
     restore_training,
     save_checkpoint,
     training_state,
@@ -79,6 +80,7 @@ class Trainer:
         resume = load_checkpoint(cfg.trainer.resume) if cfg.trainer.resume else None
         if resume is not None:
             check_resumable(resume["config"], cfg)
+            record_budget(cfg.trainer.resume, resume["config"], cfg)
         self.cfg = cfg
         self.keep_best = cfg.trainer.keep == "best"
         make_tolerances(cfg.eval)  # a bad tolerance fails before training, not at its end
