@@ -197,7 +197,7 @@ def _missing(err, overrides: list[str]) -> str:
     group, _, option = (err.missing_cfg_file or "").rpartition("/")
     if err.options is None or not group:
         return _first(err)
-    line = next((o for o in overrides if _key(o) == group and _value(o) == option), None)
+    line = next((o for o in overrides if override_key(o) == group and _value(o) == option), None)
     inside = re.match(r"In '([^']+)'", str(err))
     if line is None:
         line = f"{group}={option}" + (f" (in {inside.group(1)})" if inside else "")
@@ -210,7 +210,7 @@ def _unknown(cause, key: str, overrides: list[str], compose: Callable) -> str:
     """An override of a key that does not exist: the keys next to it, the closest first."""
     missing = getattr(cause, "full_key", None) or key
     parent, _, leaf = str(missing).rpartition(".")
-    others = [o for o in overrides if _key(o) != key]
+    others = [o for o in overrides if override_key(o) != key]
     try:
         node = compose(others)
         node = node if not parent else OmegaConf.select(node, parent)
@@ -223,7 +223,8 @@ def _unknown(cause, key: str, overrides: list[str], compose: Callable) -> str:
     return f"unknown key{name} in {parent or 'the config'} ({hint})"
 
 
-def _key(override: str) -> str:
+def override_key(override: str) -> str:
+    """The config key a command-line override sets: `+a.b=1`, `~a.b`, `a@pkg=x` -> `a.b`/`a`."""
     return re.split(r"[=@]", override, maxsplit=1)[0].lstrip("+~")
 
 
@@ -232,7 +233,7 @@ def _value(override: str) -> str:
 
 
 def _override(overrides: list[str], key: str) -> str | None:
-    return next((o for o in overrides if _key(o) == key), None)
+    return next((o for o in overrides if override_key(o) == key), None)
 
 
 def _first(err: Any) -> str:

@@ -25,6 +25,7 @@ from rlsmc.agent.lr_schedule import decays
 from rlsmc.runtime.errors import ConfigError
 from rlsmc.runtime.hparams import flat_config
 from rlsmc.runtime.io import atomic_open, first_line, load_refusal
+from rlsmc.runtime.preflight import override_key
 from rlsmc.runtime.provenance import RESOLVED
 
 FILENAME = "checkpoint.pt"
@@ -162,7 +163,7 @@ def record_budget(run_dir: str | Path, saved_config: dict, cfg) -> None:
                 fh.write(OmegaConf.to_yaml(config))
     path = run_dir / ".hydra" / "overrides.yaml"
     if path.is_file():
-        kept = [o for o in OmegaConf.load(path) if str(o).split("=", 1)[0].lstrip("+~") != BUDGET]
+        kept = [o for o in OmegaConf.load(path) if override_key(str(o)) != BUDGET]
         with atomic_open(path) as fh:
             fh.write(OmegaConf.to_yaml(OmegaConf.create([*kept, f"{BUDGET}={episodes}"])))
 
