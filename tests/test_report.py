@@ -14,6 +14,7 @@ import pytest
 import yaml
 
 from rlsmc.reporting.report import main, mean_std, report
+from rlsmc.reporting.runs import configuration
 
 
 def job(root, name, overrides, script="train", metrics=None, failure=None, seed=None):
@@ -357,3 +358,19 @@ def test_held_out_suite_columns_with_iqm_by_hand(tmp_path, capsys):
     assert err.count("\n") == 0 and "no run reports final.suites.validation" in err
     cols = "test/grid/p90_rms_e1"
     assert main([str(root), "--columns", cols, "--reps", "0"]) == 0  # a nameable column
+
+
+def test_configuration_label_drops_what_does_not_change_the_result(tmp_path):
+    """Seed, resume, progress and hydra.* overrides (with + or ~ prefixes) leave the label; a
+    group chosen into a package (`plant@env.plant=...`) is a configuration and stays."""
+    overrides = [
+        "+exp=robust",
+        "seed=3",
+        "+trainer.resume=/x",
+        "~trainer.progress",
+        "hydra.run.dir=/y",
+        "plant@env.plant=duffing",
+        "env.q_u=0.1",
+    ]
+    d = job(tmp_path, "j", overrides)
+    assert configuration(d) == ("train", "train: +exp=robust env.q_u=0.1 plant@env.plant=duffing")

@@ -12,6 +12,7 @@ from pathlib import Path
 
 from rlsmc.runtime.errors import ConfigError
 from rlsmc.runtime.io import read_json, read_yaml
+from rlsmc.runtime.preflight import override_key
 
 POPULATION = "population.json"  # a population's run dir: its agents' dirs are the runs
 IGNORED = ("seed", "trainer.resume", "trainer.progress", "debug")  # do not change the result
@@ -78,10 +79,6 @@ def job_dirs(paths: Sequence[Path]) -> list[Path]:
     return list(found)
 
 
-def _override_key(override: str) -> str:
-    return override.split("=", 1)[0].lstrip("~+")
-
-
 def configuration(job: Path) -> tuple[str, str]:
     """(script, label) of a job: overrides minus IGNORED and hydra.*, sorted."""
     overrides = read_yaml(job / ".hydra" / "overrides.yaml") or []
@@ -90,7 +87,7 @@ def configuration(job: Path) -> tuple[str, str]:
     kept = sorted(
         o
         for o in overrides
-        if _override_key(o) not in IGNORED and not _override_key(o).startswith("hydra.")
+        if override_key(o) not in IGNORED and not override_key(o).startswith("hydra.")
     )
     script = "?"
     hydra_yaml = job / ".hydra" / "hydra.yaml"

@@ -10,6 +10,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 
 from rlsmc.config.population import POPULATION_KEYS, agent_seeds, per_agent_values
 from rlsmc.runtime.io import atomic_open
+from rlsmc.runtime.preflight import override_key
 from rlsmc.runtime.provenance import job_overrides, write_provenance
 
 
@@ -41,7 +42,7 @@ def agent_overrides(cfg: DictConfig, k: int) -> list[str]:
     A per-agent-able key set for the whole population (`env.q_u=0.1` in a sweep) stays."""
     values = {key: vals[k] for key, vals in per_agent_values(cfg).items()}
     own = (*POPULATION_KEYS, "seed", *values)
-    kept = [o for o in job_overrides() if o.split("=", 1)[0].lstrip("+~") not in own]
+    kept = [o for o in job_overrides() if override_key(o) not in own]
     return [*kept, *(f"{key}={v:g}" for key, v in values.items()), f"seed={agent_seeds(cfg)[k]}"]
 
 
