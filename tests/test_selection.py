@@ -94,6 +94,47 @@ def test_selection_key_orders_the_validation_aggregates(tmp_path, suite_calls):
     assert run["policy_episode"] == 1 + worst.index(min(worst))
 
 
+def test_selection_by_the_mean_of_group_medians(tmp_path, monkeypatch):
+    """selection_suite=validation_groups with selection_key=[mean_group_median_rms_e1]: the kept
+    policy is the periodic evaluation whose groups' medians (numpy's, from the reported cases)
+    have the lowest mean, and TensorBoard holds that mean after every evaluation."""
+    import numpy as np
+
+    from rlsmc.evaluation.suite_eval import SuiteEvaluator
+
+    reports, evaluate = [], SuiteEvaluator.__call__
+
+    def recording(self, policy, controller, traj=None):
+        report = evaluate(self, policy, controller, traj)
+        reports.append(report)
+        return report
+
+    monkeypatch.setattr(SuiteEvaluator, "__call__", recording)
+    run = _train(
+        tmp_path / "groups",
+        "test",
+        "trainer.selection_suite=validation_groups",
+        "trainer.selection_key=[mean_group_median_rms_e1]",
+    )
+    assert [r["suite"] for r in reports[:EPISODES]] == ["validation_groups"] * EPISODES
+
+    def mean_of_group_medians(report):
+        groups = {c["group"] for c in report["cases"]}
+        per = [
+            [c["metrics"]["rms_e"][0] for c in report["cases"] if c["group"] == g] for g in groups
+        ]
+        return float(np.mean([np.median(v) for v in per]))
+
+    means = [mean_of_group_medians(r) for r in reports[:EPISODES]]
+    assert run["policy_episode"] == 1 + means.index(min(means))
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    acc = EventAccumulator(str(tmp_path / "groups" / "tb"))
+    acc.Reload()
+    logged = [e.value for e in acc.Scalars("eval/validation_groups/mean_group_median_rms_e1")]
+    assert logged == pytest.approx(means)
+
+
 def test_a_reported_case_may_not_be_a_selection_case():
     cfg = compose_config(
         "train",

@@ -13,7 +13,13 @@ import pytest
 import torch
 from omegaconf import OmegaConf
 
-from rlsmc.evaluation.aggregates import SELECTION_KEYS, aggregate, percentile, selection_key
+from rlsmc.evaluation.aggregates import (
+    SELECTION_KEYS,
+    aggregate,
+    percentile,
+    selection_aggregates,
+    selection_key,
+)
 from rlsmc.evaluation.rollout import make_tolerances, rollout_batch, start_metrics
 from rlsmc.evaluation.suite_eval import SuiteEvaluator, rollout_suite
 from rlsmc.evaluation.suites import case_key, load_suite_node, make_suite
@@ -33,7 +39,8 @@ def paper_cfg(*overrides):
 @pytest.fixture(scope="module")
 def suites():
     cfg = paper_cfg()
-    return {n: make_suite(load_suite_node(n, "suite"), cfg) for n in ("validation", "test")}
+    names = ("validation", "validation_groups", "test")
+    return {n: make_suite(load_suite_node(n, "suite"), cfg) for n in names}
 
 
 # -- what the shipped suites contain --------------------------------------------------------------
@@ -98,6 +105,35 @@ def test_validation_is_small_and_near_training(suites):
         assert all(abs(params[k] - v) <= 0.1 * abs(v) for k, v in PAPER_TRUTH.items())
 
 
+def test_validation_groups_mirrors_the_test_groups_and_shares_no_case(suites):
+    """The same groups as the test suite's starts, plants and references, with no case, no
+    start and no grid coordinate in common, the plants between the training range (m ±10 %,
+    c_quad, b ±20 %) and the test's (±15 %, ±30 %), and the references of the test's kinds."""
+    val, test = suites["validation_groups"], suites["test"]
+    assert set(val.groups) == {"grid", "plants", "references"}
+    assert not {c.key() for c in val.cases} & {c.key() for c in test.cases}
+    starts = {c.x0 for c in val.cases if c.group == "grid"}
+    assert len(starts) >= 20 and not starts & {c.x0 for c in test.cases}
+    test_x = {v for c in test.cases if c.group == "grid" for v in c.x0}
+    assert not {v for x0 in starts for v in x0} & test_x  # off the test grid's lines too
+    assert all(-2 <= v <= 2 for x0 in starts for v in x0)
+    training = {"m": 0.10, "c_quad": 0.20, "b": 0.20}
+    tested = {"m": 0.15, "c_quad": 0.30, "b": 0.30}
+    for c in (c for c in val.cases if c.group == "plants"):
+        params = c.true.params()
+        ((name, rel),) = {
+            k: params[k] / PAPER_TRUTH[k] - 1 for k in PAPER_TRUTH if params[k] != PAPER_TRUTH[k]
+        }.items()
+        assert training[name] < abs(rel) < tested[name], (name, rel)
+    refs = [c.reference_node for c in val.cases if c.group == "references"]
+    test_refs = [c.reference_node for c in test.cases if c.group == "references"]
+    assert {r["name"] for r in refs} == {r["name"] for r in test_refs} == {"sine", "smooth_step"}
+    assert not [r for r in refs if r in test_refs]
+    paper_sine = {"amplitude": 1.0, "omega": 1.0, "offset": -1.0}
+    varied = {k for r in refs if r["name"] == "sine" for k, v in paper_sine.items() if r[k] != v}
+    assert varied == {"amplitude", "omega", "offset"}
+
+
 # -- aggregates -----------------------------------------------------------------------------------
 
 
@@ -128,7 +164,33 @@ def test_aggregates_on_hand_made_cases():
     lo_p90 = {"median_rms_e1": 0.2, "p90_rms_e1": 0.3, "worst_rms_e1": 1.0}
     assert selection_key(lo_median) < selection_key(lo_p90)
     assert selection_key(lo_p90, ("p90_rms_e1",)) < selection_key(lo_median, ("p90_rms_e1",))
-    assert SELECTION_KEYS == ("median_rms_e1", "p90_rms_e1", "worst_rms_e1")  # the schema's rule
+    # the schema's rule
+    assert SELECTION_KEYS == (
+        "median_rms_e1",
+        "p90_rms_e1",
+        "worst_rms_e1",
+        "mean_group_median_rms_e1",
+    )
+
+
+def test_mean_group_median_weighs_every_group_the_same():
+    """Groups of 3 and 1 cases with medians 0.2 and 0.6: the mean over groups is 0.4 whatever
+    their sizes (over all 4 cases the median would be 0.25); a diverged group's +inf wins
+    nothing; a suite of one group gives its median."""
+    starts = aggregate([0.1, 0.2, 0.3], [False] * 3, [1.0] * 3, [False] * 3, 0.25)
+    refs = aggregate([0.6], [False], [1.0], [False], 0.25)
+    overall = aggregate([0.1, 0.2, 0.3, 0.6], [False] * 4, [1.0] * 4, [False] * 4, 0.25)
+    agg = selection_aggregates({"overall": overall, "starts": starts, "references": refs})
+    assert agg["mean_group_median_rms_e1"] == pytest.approx(0.4)
+    assert agg["median_rms_e1"] == pytest.approx(0.25)  # the overall ones stay
+    key = ("mean_group_median_rms_e1", "median_rms_e1")
+    assert selection_key(agg, key) == (pytest.approx(0.4), pytest.approx(0.25))
+    dead = aggregate([0.6], [True], [1.0], [False], 0.25)
+    agg_dead = selection_aggregates({"overall": overall, "starts": starts, "references": dead})
+    assert math.isinf(agg_dead["mean_group_median_rms_e1"])
+    assert selection_key(agg, key) < selection_key(agg_dead, key)
+    alone = selection_aggregates({"overall": starts, "starts": starts})
+    assert alone["mean_group_median_rms_e1"] == pytest.approx(0.2)
 
 
 # -- a suite's batched rollout equals every case rolled alone -------------------------------------

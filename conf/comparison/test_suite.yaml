@@ -15,7 +15,7 @@ suite: test
 rows:
   - {name: "recommended (`+exp=robust`, with d_hat: E34; one population job)",
      runs: docs/results/robust/agent_*}
-  - {name: "draws + Huber + d_hat, 3,200 episodes (E36; confirmation on seeds 5-9 pending)",
+  - {name: "draws + Huber + d_hat, 3,200 episodes (E36; not adopted: validation p90 on seeds 5-9)",
      runs: docs/results/exploration_runs/dhat_draws_3200/agent_*}
   - {name: "previous recipe (no d_hat: E31)", runs: docs/results/robust_e31/agent_*}
   - {name: "E19 (neither d_hat nor t for the critic)", runs: docs/results/robust_e19/agent_*}

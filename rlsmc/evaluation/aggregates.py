@@ -57,11 +57,23 @@ def aggregate(
     }
 
 
-SELECTION_KEYS = ("median_rms_e1", "p90_rms_e1", "worst_rms_e1")  # lower is better
+# lower is better; the last is over groups (selection_aggregates), the others over all cases
+SELECTION_KEYS = ("median_rms_e1", "p90_rms_e1", "worst_rms_e1", "mean_group_median_rms_e1")
 DEFAULT_SELECTION_KEY = ("median_rms_e1", "p90_rms_e1")
+
+
+def selection_aggregates(aggregates: dict) -> dict:
+    """A suite report's overall aggregates with `mean_group_median_rms_e1`: the mean over the
+    suite's groups of each group's median RMS e1, so that every group weighs the same whatever
+    its number of cases (a suite of one group: its median). `aggregates`: {"overall": …,
+    <group>: …} as a suite report holds them."""
+    medians = [a["median_rms_e1"] for g, a in aggregates.items() if g != "overall"]
+    mean = float(np.mean(medians)) if medians else aggregates["overall"]["median_rms_e1"]
+    return {**aggregates["overall"], "mean_group_median_rms_e1": mean}
 
 
 def selection_key(agg: dict, names: Sequence[str] = DEFAULT_SELECTION_KEY) -> tuple[float, ...]:
     """The aggregates `names` (compared in order: the first decides, ties by the next) of the
-    overall aggregates; NaN never wins (it compares as +inf)."""
+    overall aggregates (selection_aggregates' for a group key); NaN never wins (it compares as
+    +inf)."""
     return tuple(math.inf if not (x := agg[n]) == x else float(x) for n in names)

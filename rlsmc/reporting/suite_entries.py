@@ -15,9 +15,10 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from rlsmc.reporting.runs import IGNORED, _natural, _override_key
+from rlsmc.reporting.runs import IGNORED, _natural
 from rlsmc.runtime.errors import ConfigError
 from rlsmc.runtime.io import read_yaml
+from rlsmc.runtime.preflight import override_key
 
 ROOT = Path(__file__).resolve().parents[2]
 # Overrides of a training run that scripts/evaluate.py does not take: the SB3 peer's group
@@ -85,7 +86,7 @@ def run_overrides(run_dir: Path) -> list[str]:
         raise ConfigError(f"{run_dir / '.hydra' / 'overrides.yaml'}: not a list of overrides")
 
     def kept(o: str) -> bool:
-        k = _override_key(o)
+        k = override_key(o)
         top = k.split(".")[0]
         return k not in IGNORED and top != "hydra" and top not in NOT_EVALUATED
 

@@ -12,7 +12,11 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-from rlsmc.evaluation.aggregates import DEFAULT_SELECTION_KEY, selection_key
+from rlsmc.evaluation.aggregates import (
+    DEFAULT_SELECTION_KEY,
+    selection_aggregates,
+    selection_key,
+)
 from rlsmc.evaluation.rollout import make_tolerances
 from rlsmc.evaluation.suite_eval import SuiteEvaluator
 from rlsmc.evaluation.suites import Suite, load_suite_node, make_suite
@@ -20,7 +24,14 @@ from rlsmc.reporting.suite_report import write_suite_report
 from rlsmc.runtime.errors import ConfigError
 from rlsmc.runtime.io import write_json
 
-SCALARS = ("median_rms_e1", "p90_rms_e1", "worst_rms_e1", "frac_below_threshold", "failures")
+SCALARS = (
+    "median_rms_e1",
+    "p90_rms_e1",
+    "worst_rms_e1",
+    "mean_group_median_rms_e1",
+    "frac_below_threshold",
+    "failures",
+)
 
 
 class Selection:
@@ -61,7 +72,7 @@ class Selection:
         eval/<suite>/… against env step `step` unless `logger` is None. `traj`: the rollout of
         the suite's cases by `policy` already made (a population's), else rolled out here."""
         report = self.reports[self.evaluator.name] = self.evaluator(policy, "policy", traj)
-        overall = report["aggregates"]["overall"]
+        overall = selection_aggregates(report["aggregates"])
         if logger is not None:
             name = self.evaluator.name
             logger.scalars({f"eval/{name}/{k}": overall[k] for k in SCALARS}, step)
