@@ -17,6 +17,8 @@ rows:
      runs: docs/results/robust/agent_*}
   - {name: "draws + Huber + d_hat, 3,200 episodes (E36; not adopted: validation p90 on seeds 5-9)",
      runs: docs/results/exploration_runs/dhat_draws_3200/agent_*}
+  - {name: "E36 selected on validation_groups (E37; exploration, seeds 0-4)",
+     runs: docs/results/exploration_runs/groups_sel_3200/agent_*}
   - {name: "previous recipe (no d_hat: E31)", runs: docs/results/robust_e31/agent_*}
   - {name: "E19 (neither d_hat nor t for the critic)", runs: docs/results/robust_e19/agent_*}
   - {name: "recipe before (q = [1, 1], 800 episodes)", runs: docs/results/robust_q11/seed_*}
