@@ -13,6 +13,7 @@ import pytest
 import torch
 from omegaconf import OmegaConf
 
+from rlsmc.config.schema import validate_config
 from rlsmc.evaluation.aggregates import (
     SELECTION_KEYS,
     aggregate,
@@ -164,13 +165,11 @@ def test_aggregates_on_hand_made_cases():
     lo_p90 = {"median_rms_e1": 0.2, "p90_rms_e1": 0.3, "worst_rms_e1": 1.0}
     assert selection_key(lo_median) < selection_key(lo_p90)
     assert selection_key(lo_p90, ("p90_rms_e1",)) < selection_key(lo_median, ("p90_rms_e1",))
-    # the schema's rule
-    assert SELECTION_KEYS == (
-        "median_rms_e1",
-        "p90_rms_e1",
-        "worst_rms_e1",
-        "mean_group_median_rms_e1",
-    )
+    # the schema accepts every selection key and nothing else
+    for name in SELECTION_KEYS:
+        validate_config(paper_cfg(f"trainer.selection_key=[{name}]"))
+    with pytest.raises(ConfigError, match=r"trainer\.selection_key"):
+        validate_config(paper_cfg("trainer.selection_key=[mean_rms_e1]"))
 
 
 def test_mean_group_median_weighs_every_group_the_same():

@@ -81,6 +81,7 @@ class TrainerConfig:
     selection_suite: str | None = key(default=None)
     selection_key: list[str] = key(  # keep=best's order of the suite's overall aggregates
         nonempty(),
+        # aggregates.SELECTION_KEYS (tests/test_suites.py holds the two equal)
         each(one_of(("median_rms_e1", "p90_rms_e1", "worst_rms_e1", "mean_group_median_rms_e1"))),
         default=["median_rms_e1", "p90_rms_e1"],
     )
