@@ -8,10 +8,13 @@ threshold_rms_e1: 0.1  # episodes_to_threshold: first evaluated episode with RMS
 keep: last
 # Held-out suites (conf/suite/, docs/evaluation.md). selection_suite: evaluated at every periodic
 # evaluation (eval/<name>/… in TensorBoard), and keep=best selects by its overall aggregates in
-# selection_key's order (the first decides, ties by the next) instead of the training start. report_suites: evaluated once, on the kept policy
-# (metrics.json final.suites.<name>, suite_<name>.{json,md,png}); never used for selection.
-selection_suite: null  # e.g. validation
-selection_key: [median_rms_e1, p90_rms_e1]  # of median_rms_e1, p90_rms_e1, worst_rms_e1
+# selection_key's order (the first decides, ties by the next) instead of the training start.
+# report_suites: evaluated once, on the kept policy (metrics.json final.suites.<name>,
+# suite_<name>.{json,md,png}); never used for selection.
+selection_suite: null  # e.g. validation, validation_groups
+# of median_rms_e1, p90_rms_e1, worst_rms_e1 (over all cases), mean_group_median_rms_e1 (the
+# mean over the suite's groups of each group's median)
+selection_key: [median_rms_e1, p90_rms_e1]
 report_suites: []      # e.g. [test]
 # A population: K independent agents trained in one process, batched (docs/sweeps.md); agent k
 # writes <run dir>/agent_<k>/ exactly as the single run of seed population_seeds[k] (null:
