@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import pytest
 import torch
@@ -34,18 +36,29 @@ def make_cfg(tmp_path):
     return _make
 
 
-@pytest.fixture
-def suite_calls(monkeypatch) -> list[tuple[str, dict]]:
-    """Every suite evaluation of the test, in order: (suite name, overall aggregates)."""
+def _record_suite_evaluations(monkeypatch, entry: Callable[[str, dict], Any]) -> list:
+    """Every suite evaluation of the test, in order, as entry(suite name, report)."""
     from rlsmc.evaluation.suite_eval import SuiteEvaluator
 
-    calls: list[tuple[str, dict]] = []
+    calls: list = []
     evaluate = SuiteEvaluator.__call__
 
     def recording(self, policy, controller, traj=None):
         report = evaluate(self, policy, controller, traj)
-        calls.append((self.name, report["aggregates"]["overall"]))
+        calls.append(entry(self.name, report))
         return report
 
     monkeypatch.setattr(SuiteEvaluator, "__call__", recording)
     return calls
+
+
+@pytest.fixture
+def suite_calls(monkeypatch) -> list[tuple[str, dict]]:
+    """Every suite evaluation of the test, in order: (suite name, overall aggregates)."""
+    return _record_suite_evaluations(monkeypatch, lambda n, r: (n, r["aggregates"]["overall"]))
+
+
+@pytest.fixture
+def suite_reports(monkeypatch) -> list[dict]:
+    """Every suite evaluation of the test, in order: its whole report."""
+    return _record_suite_evaluations(monkeypatch, lambda n, r: r)

@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 from omegaconf import OmegaConf
 
@@ -94,22 +95,11 @@ def test_selection_key_orders_the_validation_aggregates(tmp_path, suite_calls):
     assert run["policy_episode"] == 1 + worst.index(min(worst))
 
 
-def test_selection_by_the_mean_of_group_medians(tmp_path, monkeypatch):
+def test_selection_by_the_mean_of_group_medians(tmp_path, suite_reports):
     """selection_suite=validation_groups with selection_key=[mean_group_median_rms_e1]: the kept
     policy is the periodic evaluation whose groups' medians (numpy's, from the reported cases)
     have the lowest mean, and TensorBoard holds that mean after every evaluation."""
-    import numpy as np
-
-    from rlsmc.evaluation.suite_eval import SuiteEvaluator
-
-    reports, evaluate = [], SuiteEvaluator.__call__
-
-    def recording(self, policy, controller, traj=None):
-        report = evaluate(self, policy, controller, traj)
-        reports.append(report)
-        return report
-
-    monkeypatch.setattr(SuiteEvaluator, "__call__", recording)
+    reports = suite_reports
     run = _train(
         tmp_path / "groups",
         "test",

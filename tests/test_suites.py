@@ -33,6 +33,15 @@ PAPER_TRUTH = {"m": 0.8, "c_lin": 0.0, "c_quad": 2.2, "k": 5.5, "b": 1.5}
 FEATURES = ["e", "ref"]
 
 
+def off_parameter(case) -> tuple[str, float]:
+    """The one true-plant parameter a case changes, and by how much relative to the paper's."""
+    params = case.true.params()
+    ((name, rel),) = {
+        k: params[k] / PAPER_TRUTH[k] - 1 for k in PAPER_TRUTH if params[k] != PAPER_TRUTH[k]
+    }.items()
+    return name, rel
+
+
 def paper_cfg(*overrides):
     return compose_config("train", ["+exp=paper", *overrides])
 
@@ -78,11 +87,7 @@ def test_test_holds_the_paper_start_plants_and_references_off_training(suites):
     assert paper.x0 == paper.xhat0 == (2.0, -1.0)
     changed = set()
     for c in by_group["plants"]:
-        params = c.true.params()
-        diff = {
-            k: params[k] / PAPER_TRUTH[k] - 1 for k in PAPER_TRUTH if params[k] != PAPER_TRUTH[k]
-        }
-        ((name, rel),) = diff.items()  # one parameter off per case
+        name, rel = off_parameter(c)  # one parameter off per case
         changed.add((name, round(rel, 6)))
     assert changed == {
         (k, s * r) for k, r in (("m", 0.15), ("c_quad", 0.3), ("b", 0.3)) for s in (-1, 1)
@@ -121,10 +126,7 @@ def test_validation_groups_mirrors_the_test_groups_and_shares_no_case(suites):
     training = {"m": 0.10, "c_quad": 0.20, "b": 0.20}
     tested = {"m": 0.15, "c_quad": 0.30, "b": 0.30}
     for c in (c for c in val.cases if c.group == "plants"):
-        params = c.true.params()
-        ((name, rel),) = {
-            k: params[k] / PAPER_TRUTH[k] - 1 for k in PAPER_TRUTH if params[k] != PAPER_TRUTH[k]
-        }.items()
+        name, rel = off_parameter(c)
         assert training[name] < abs(rel) < tested[name], (name, rel)
     refs = [c.reference_node for c in val.cases if c.group == "references"]
     test_refs = [c.reference_node for c in test.cases if c.group == "references"]
