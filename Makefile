@@ -84,18 +84,21 @@ results: $(STAMP)
 	$(MAKE) --no-print-directory results-robust
 
 # The recommended recipe's 5 seeds (docs/results/robust/agent_<k>/) as one population job
-# (≈ 45 min of one core for the five), with their report over seeds (report.md, --suite test);
-# and the SB3 peers on its training distribution and sample budget (docs/results/peers/): 8
-# copies in one batched env, SB3's default update-to-data ratio (one gradient step per sample).
+# (≈ 60-75 min of one core for the five), with their report over seeds (report.md, --suite test);
+# and the SB3 peers on a recipe's training distribution and sample budget (docs/results/peers/):
+# 8 copies in one batched env, SB3's default update-to-data ratio (one gradient step per sample).
 results-robust: $(STAMP)
 	$(BIN)/python scripts/train.py +exp=robust trainer.population=5 trainer.progress=false \
 		hydra.run.dir=docs/results/robust
 	$(BIN)/python scripts/report.py docs/results/robust --suite test
 
-# The SB3 peers on the recipe's footing (docs/baselines.md), observing what the recipe's policy
-# observes (its critic's t left out: SB3's policy and critic share one observation).
+# The SB3 peers on the footing of E34, the recipe until the fifteenth session (docs/baselines.md:
+# its starts and plants, 112,000 samples; the committed peers'), observing what the recipe's
+# policy observes (its critic's t left out: SB3's policy and critic share one observation). The
+# current recipe's footing (reference draws, 224,000 samples): PEER_EXP=robust.
+PEER_EXP ?= robust_dhat
 results-peers: $(STAMP)
-	$(BIN)/python scripts/train_peer.py -m +exp=robust seed=$(SEEDS) peer=td3,sac env.batch_size=8 \
+	$(BIN)/python scripts/train_peer.py -m +exp=$(PEER_EXP) seed=$(SEEDS) peer=td3,sac env.batch_size=8 \
 		'env.features=[e,x,x_hat,ref,d_hat]' \
 		+peer.kwargs.gradient_steps=8 trainer.progress=false hydra.sweep.dir=docs/results/peers \
 		'hydra.sweep.subdir=$${peer.algo}/seed_$${seed}'

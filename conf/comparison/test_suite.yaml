@@ -13,12 +13,15 @@
 # The test suite is for reporting only: nothing here selects a policy.
 suite: test
 rows:
-  - {name: "recommended (`+exp=robust`, with d_hat: E34; one population job)",
+  - {name: "recommended (`+exp=robust`: draws, Huber, d_hat, selected on validation_groups: E37; one population job)",
      runs: docs/results/robust/agent_*}
-  - {name: "draws + Huber + d_hat, 3,200 episodes (E36; not adopted: validation p90 on seeds 5-9)",
+  - {name: "the recipe on fresh seeds 10-14 (its confirmation)",
+     runs: docs/results/exploration_runs/confirm_e37_s10_14/agent_*}
+  - {name: "E34 on seeds 10-14, selected on validation_groups (the confirmation's other arm)",
+     runs: docs/results/exploration_runs/confirm_e34g_s10_14/agent_*}
+  - {name: "E36: E37 selected on the 10-case validation suite",
      runs: docs/results/exploration_runs/dhat_draws_3200/agent_*}
-  - {name: "E36 selected on validation_groups (E37; exploration, seeds 0-4)",
-     runs: docs/results/exploration_runs/groups_sel_3200/agent_*}
+  - {name: "previous recipe (with d_hat, no draws: E34)", runs: docs/results/robust_e34/agent_*}
   - {name: "previous recipe (no d_hat: E31)", runs: docs/results/robust_e31/agent_*}
   - {name: "E19 (neither d_hat nor t for the critic)", runs: docs/results/robust_e19/agent_*}
   - {name: "recipe before (q = [1, 1], 800 episodes)", runs: docs/results/robust_q11/seed_*}
@@ -27,8 +30,8 @@ rows:
   - {name: "`+exp=paper_improved`", runs: docs/results/paper_improved/seed_*}
   - {name: "DDPG-MLP (`+exp=paper actor=mlp`)", runs: docs/results/ddpg_mlp/seed_*}
   - {name: "TD3 + SMC head (`+exp=paper loss=td3`)", runs: docs/results/td3_smc/seed_*}
-  - {name: "SB3 TD3 (`peer=td3`)", runs: docs/results/peers/td3/seed_*}
-  - {name: "SB3 SAC (`peer=sac`)", runs: docs/results/peers/sac/seed_*}
+  - {name: "SB3 TD3 (`peer=td3`; E34's footing)", runs: docs/results/peers/td3/seed_*}
+  - {name: "SB3 SAC (`peer=sac`; E34's footing)", runs: docs/results/peers/sac/seed_*}
   - {name: nominal SMC, controller: nominal, dir: docs/results/suite_baselines/nominal,
      overrides: [+exp=paper]}
   - {name: oracle SMC (true plant), controller: oracle, dir: docs/results/suite_baselines/oracle,

@@ -21,11 +21,13 @@
 #    (docs/training.md): the policy sees what the plant it meets did, not only its state (E34;
 #    adopted over E31, the same without d_hat, on fresh seeds 5-9 by the rule written before they
 #    ran: validation p90 IQM 0.036 against 0.052, the medians' intervals overlapping).
-# Not here: reference draws (env.reference_draws), which stalled learning with the l2 critic loss
-# (exploration.md, E3-E9: heavy-tailed returns); with loss.loss_function=smooth_l1 three of five
-# seeds learn with them at 800 episodes and track other references best (E21); with t for the
-# critic and half the copies on the design, every seed learns at 1,600 (E29: references 0.061)
-# but the starts stay behind this recipe's.
+# 8. references drawn per episode (env.reference_draws): the design sine on 1.25 of 2.5 weights,
+#    other sines (amplitude 0.5-1.8, omega 0.5-2.2, offset -1.5-0.5) on 1, smooth steps on 0.25;
+#    with them the Huber critic loss (loss.loss_function=smooth_l1: the l2 loss stalled on their
+#    heavy-tailed returns, E3-E9) and 3,200 episodes (224,000 samples), selected on
+#    validation_groups (the test suite's kinds of case at other values) by the mean of the groups'
+#    medians, then p90 (E36/E37; adopted over E34 on fresh seeds 10-14 by the rule written before
+#    they ran: exploration.md, "The confirmation on seeds 10-14").
 defaults:
   - plant_base
   - override /uncertainty: randomise
@@ -36,16 +38,23 @@ env:
   x0_high: [2.0, 2.0]
   batch_size: 8
   q: [1.0, 0.1]
+  reference_draws:
+    design: {weight: 1.25}
+    sine: {amplitude: [0.5, 1.8], omega: [0.5, 2.2], offset: [-1.5, 0.5]}
+    smooth_step: {weight: 0.25, end: [-1, 1]}
 uncertainty:
   randomise: {m: [0.72, 0.88], c_quad: [1.76, 2.64], k: [4.95, 6.05], b: [1.2, 1.8]}
 actor:
   inputs: [e, x, x_hat, ref, d_hat]
+loss:
+  loss_function: smooth_l1
 trainer:
-  episodes: 1600
+  episodes: 3200
   updates_per_step: 8
   eval_every: 20
   keep: best
-  selection_suite: validation
+  selection_suite: validation_groups
+  selection_key: [mean_group_median_rms_e1, p90_rms_e1]
   report_suites: [test]
   progress: true
 figures:

@@ -9,8 +9,13 @@ defaults:
 env:
   features: [e, x, x_hat, ref, u_hat]
   q: [1.0, 1.0]  # robust's settings before the eighth session, as E8 ran (exploration.md)
+  reference_draws: null  # robust's before the fifteenth session, likewise the four below
+loss:
+  loss_function: l2
 trainer:
   episodes: 800
+  selection_suite: validation
+  selection_key: [median_rms_e1, p90_rms_e1]
 actor:
   inputs: [e, x, x_hat, ref]  # robust's, before d_hat joined it
   hidden: [64, 64]

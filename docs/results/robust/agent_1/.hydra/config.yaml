@@ -4,6 +4,7 @@ threads: 1
 debug: false
 tags:
 - robust
+- d_hat
 eval:
   x0:
   - 0.0
@@ -21,7 +22,7 @@ eval:
     - 2.0
     - -1.0
 paths:
-  output_dir: /work/explore/e34_dhat_pop5/agent_1
+  output_dir: /work/explore/e37_groups_sel/agent_1
 plant:
   name: mass_spring_damper
   truth:
@@ -116,7 +117,24 @@ env:
   - d_hat
   divergence_bound: 1000.0
   compile: false
-  reference_draws: null
+  reference_draws:
+    design:
+      weight: 1.25
+    sine:
+      amplitude:
+      - 0.5
+      - 1.8
+      omega:
+      - 0.5
+      - 2.2
+      offset:
+      - -1.5
+      - 0.5
+    smooth_step:
+      weight: 0.25
+      end:
+      - -1
+      - 1
 actor:
   name: smc_head
   hidden:
@@ -150,7 +168,7 @@ exploration:
 loss:
   name: ddpg
   gamma: 1.0
-  loss_function: l2
+  loss_function: smooth_l1
   bootstrap_on_truncation: false
 buffer:
   capacity: 100000
@@ -166,15 +184,15 @@ optim:
   lr_decay_from: 0.5
   bf16_autocast: false
 trainer:
-  episodes: 1600
+  episodes: 3200
   updates_per_step: 8
   warmup_steps: 70
   eval_every: 20
   threshold_rms_e1: 0.1
   keep: best
-  selection_suite: validation
+  selection_suite: validation_groups
   selection_key:
-  - median_rms_e1
+  - mean_group_median_rms_e1
   - p90_rms_e1
   report_suites:
   - test

@@ -1,6 +1,6 @@
 hydra:
   run:
-    dir: /work/explore/e34_dhat_pop5
+    dir: /work/explore/e37_groups_sel
   sweep:
     dir: outputs/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
     subdir: ${hydra.job.num}_${hydra.job.override_dirname}
@@ -112,19 +112,23 @@ hydra:
   output_subdir: .hydra
   overrides:
     hydra:
-    - hydra.run.dir=/work/explore/e34_dhat_pop5
+    - hydra.run.dir=/work/explore/e37_groups_sel
     - hydra.mode=RUN
     task:
-    - +exp=robust
-    - env.features=[e,x,x_hat,ref,t,d_hat]
-    - actor.inputs=[e,x,x_hat,ref,d_hat]
+    - +exp=robust_dhat
+    - seed=0
     - trainer.population=5
+    - trainer.episodes=3200
     - trainer.progress=false
     - trainer.checkpoint_every=160
+    - loss.loss_function=smooth_l1
+    - env.reference_draws={design:{weight:1.25},sine:{amplitude:[0.5,1.8],omega:[0.5,2.2],offset:[-1.5,0.5]},smooth_step:{weight:0.25,end:[-1,1]}}
+    - trainer.selection_suite=validation_groups
+    - trainer.selection_key=[mean_group_median_rms_e1,p90_rms_e1]
   job:
     name: train
     chdir: false
-    override_dirname: +exp=robust,actor.inputs=[e,x,x_hat,ref,d_hat],env.features=[e,x,x_hat,ref,t,d_hat],trainer.checkpoint_every=160,trainer.population=5,trainer.progress=false
+    override_dirname: +exp=robust_dhat,env.reference_draws={design:{weight:1.25},sine:{amplitude:[0.5,1.8],omega:[0.5,2.2],offset:[-1.5,0.5]},smooth_step:{weight:0.25,end:[-1,1]}},loss.loss_function=smooth_l1,seed=0,trainer.checkpoint_every=160,trainer.episodes=3200,trainer.population=5,trainer.progress=false,trainer.selection_key=[mean_group_median_rms_e1,p90_rms_e1],trainer.selection_suite=validation_groups
     id: ???
     num: ???
     config_name: train
@@ -140,20 +144,20 @@ hydra:
   runtime:
     version: 1.3.8
     version_base: '1.3'
-    cwd: /work/explore/code24
+    cwd: /work/explore/code28
     config_sources:
     - path: hydra.conf
       schema: pkg
       provider: hydra
-    - path: /work/explore/code24/conf
+    - path: /work/explore/code28/conf
       schema: file
       provider: main
     - path: ''
       schema: structured
       provider: schema
-    output_dir: /work/explore/e34_dhat_pop5
+    output_dir: /work/explore/e37_groups_sel
     choices:
-      exp: robust
+      exp: robust_dhat
       figures: default
       logger: tensorboard
       trainer: default

@@ -1,0 +1,6 @@
+- +exp=robust
+- trainer.progress=false
+- trainer.checkpoint_every=160
+- trainer.selection_suite=validation_groups
+- trainer.selection_key=[mean_group_median_rms_e1,p90_rms_e1]
+- seed=14

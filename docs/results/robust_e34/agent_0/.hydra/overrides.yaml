@@ -1,0 +1,6 @@
+- +exp=robust
+- env.features=[e,x,x_hat,ref,t,d_hat]
+- actor.inputs=[e,x,x_hat,ref,d_hat]
+- trainer.progress=false
+- trainer.checkpoint_every=160
+- seed=0
