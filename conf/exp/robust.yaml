@@ -5,16 +5,17 @@
 # 1. starts drawn from the operating region [-2, 2]^2 (x_hat0 = x0);
 # 2. the true plant's m, k within ±10 %, c_quad, b within ±20 % of the paper's truth, redrawn
 #    per episode and env copy (the test suite's plants lie outside: m ±15 %, c_quad, b ±30 %);
-# 3. 8 env copies with one update per transition (update-to-data ratio 1), 1,600 episodes
-#    (112,000 samples; as a population job ≈ 10 min of one core per seed, a single run ≈ 15 min);
+# 3. 8 env copies with one update per transition (update-to-data ratio 1), 3,200 episodes since
+#    8. (224,000 samples; as a population job ≈ 12 min of one core per seed, a single run ≈ 1 h);
 # 4. the reward weighs e2 by 0.1: -e1^2 - 0.1 e2^2 (the reported metric is RMS e1; the far starts'
 #    transients are large in e2) — with 3. the best of the runs in exploration.md (E16-E19);
 # 5. the critic observes the time t, the policy does not (env.features adds t, actor.inputs
 #    leaves it out): with gamma = 1 and a terminal horizon the value is the return over the samples
 #    left, and the sine reference gives t away only up to 2 pi < 7 s (E31: every seed's cases no
 #    worse than the nominal law, references 0.088 against 0.13; chosen on the validation suite);
-# 6. the kept policy is the best periodic evaluation on the validation suite (median, then p90);
-#    the test suite is evaluated once on it (metrics.json: final.suites.test), never selects.
+# 6. the kept policy is the best periodic evaluation on a validation suite (since 8.
+#    validation_groups, its groups' medians' mean, then p90; before, `validation`'s median, then
+#    p90); the test suite is evaluated once on it (metrics.json: final.suites.test), never selects.
 #    (Selecting by p90 over a validation suite with the region's corners was worse on the test
 #    suite: docs/results/exploration.md, seventh session.)
 # 7. both networks observe d_hat, the last sample's time-delay estimate of the lumped uncertainty
