@@ -1,21 +1,17 @@
 # @package _global_
 # robust with the affine SMC head (conf/actor/smc_affine.yaml): the trunk reads e and x, the
 # nominal law u_hat enters u1 through a learned gain; the critic reads e, x, x_hat and the
-# reference (not u_hat, whose magnitude reaches ~20 from the box).
+# reference (not u_hat, whose magnitude reaches ~20 from the box). Built on robust_dhat (E34:
+# the design sine only, the l2 loss, selection on `validation`), as E8 ran.
 defaults:
-  - robust
+  - robust_dhat
   - override /actor: smc_affine
   - _self_
 env:
   features: [e, x, x_hat, ref, u_hat]
   q: [1.0, 1.0]  # robust's settings before the eighth session, as E8 ran (exploration.md)
-  reference_draws: null  # robust's before the fifteenth session, likewise the four below
-loss:
-  loss_function: l2
 trainer:
   episodes: 800
-  selection_suite: validation
-  selection_key: [median_rms_e1, p90_rms_e1]
 actor:
   inputs: [e, x, x_hat, ref]  # robust's, before d_hat joined it
   hidden: [64, 64]
