@@ -24,8 +24,9 @@ HEADLINE = (
 )
 
 
-def _tracked() -> list[tuple[str, str]]:
-    """(mode, path) of every tracked file."""
+@pytest.fixture(scope="module")
+def tracked() -> list[tuple[str, str]]:
+    """(mode, path) of every tracked file (one `git ls-files` for the module)."""
     if shutil.which("git") is None or not (ROOT / ".git").exists():
         pytest.skip("not a git checkout")
     out = subprocess.run(
@@ -34,18 +35,18 @@ def _tracked() -> list[tuple[str, str]]:
     return [(line.split()[0], line.split("\t", 1)[1]) for line in out.splitlines()]
 
 
-def test_no_tracked_link():
-    links = [path for mode, path in _tracked() if mode == "120000"]
+def test_no_tracked_link(tracked):
+    links = [path for mode, path in tracked if mode == "120000"]
     assert links == []
 
 
-def test_no_tracked_environment_or_run_folder():
+def test_no_tracked_environment_or_run_folder(tracked):
     ignored = (".venv", "outputs", "multirun")
-    bad = [p for _, p in _tracked() if p.split("/", 1)[0] in ignored]
+    bad = [p for _, p in tracked if p.split("/", 1)[0] in ignored]
     assert bad == []
 
 
-def test_policies_only_in_headline_runs():
-    policies = [p for _, p in _tracked() if Path(p).name in ("policy.pt", "policy.onnx")]
+def test_policies_only_in_headline_runs(tracked):
+    policies = [p for _, p in tracked if Path(p).name in ("policy.pt", "policy.onnx")]
     assert policies, "the headline runs' policies are committed"
     assert [p for p in policies if not p.startswith(HEADLINE)] == []
