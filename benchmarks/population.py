@@ -167,7 +167,9 @@ def evaluation(tmp: Path, repeats: int = 3) -> dict:
     the batched evaluation) against the one batched rollout of all agents × cases and each
     agent's metrics and selection from its slice (PopulationTrainer's periodic evaluation),
     eager and with eval.compile (its first evaluation, which compiles, timed apart).
-    Also the closed-loop figure drawn at each evaluation, with and without tight_layout."""
+    Also the closed-loop figure drawn at each evaluation, with and without tight_layout, and
+    the batched evaluation with TensorBoard on: drawing and writing every agent's closed-loop
+    images against none (an evaluation logger.figure_every skips)."""
     import matplotlib.pyplot as plt
 
     over = ["+exp=robust", f"trainer.population={K}", "logger.enabled=false"]
@@ -196,12 +198,35 @@ def evaluation(tmp: Path, repeats: int = 3) -> dict:
     samples = interleaved(variants, repeats, 1, warmup=1)
     traj = agents[0].nominal_trajs["train_start"]
 
+    def logged(name: str, *extra: str):
+        logged_pop = PopulationTrainer(
+            _compose([*over[:2], "trainer.progress=false", *extra], tmp / name)
+        )
+
+        def run():
+            for a, rollouts in zip(logged_pop.agents, logged_pop.evaluation(), strict=True):
+                a.evaluate(rollouts=rollouts)
+
+        return run
+
+    images = interleaved(
+        {
+            "images": logged("images", "logger.figures=true"),
+            "no_images": logged("no_images", "logger.figures=false"),
+        },
+        repeats,
+        1,
+        warmup=1,
+    )
+
     def figure(tight: bool):
         fig = closed_loop_figure(traj, traj, "train_start")
         if tight:
             fig.tight_layout()
         plt.close(fig)
 
+    kept = ratio(images, "no_images", "images")
+    share = {"median": 1 - kept["median"], "min": 1 - kept["max"], "max": 1 - kept["min"]}
     figs = interleaved(
         {"fixed_margins": lambda: figure(False), "tight_layout": lambda: figure(True)}, 5, 2
     )
@@ -215,6 +240,8 @@ def evaluation(tmp: Path, repeats: int = 3) -> dict:
         "compiled_speedup_cpu": ratio(samples, "batched", "batched_compiled"),
         "compile_first_evaluation_s": {"wall": compile_wall, "cpu": compile_cpu},
         "closed_loop_figure_cpu_s": {n: summary(v["cpu_s"]) for n, v in figs.items()},
+        "logged_cpu_s_per_evaluation": {n: summary(v["cpu_s"]) for n, v in images.items()},
+        "images_share_of_logged_evaluation": share,  # 1 - no_images / images, paired
     }
 
 
@@ -275,6 +302,7 @@ def _write_evaluation(out: Path, load, t0: float) -> None:
     results["population_eval"] = {
         "details": "docs/bench/population_eval.json",
         "cpu_s_per_evaluation": details["cpu_s_per_evaluation"],
+        "logged_cpu_s_per_evaluation": details["logged_cpu_s_per_evaluation"],
         "machine": details["machine"],
     }
     write_result(out, "results.json", results)

@@ -9,11 +9,13 @@ from pathlib import Path
 
 import pytest
 import torch
+from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
 from rlsmc.evaluation.policy_io import load_policy
+from rlsmc.runtime.errors import ConfigError
 from rlsmc.training.trainer import train
 
-from .conftest import CONF, ROOT
+from .conftest import CONF, ROOT, compose_config
 
 TINY = [
     "trainer.episodes=2",
@@ -65,7 +67,6 @@ def test_smoke_writes_metrics_policy_and_events(smoke_run):
     assert meta["observation"] == ["e1", "e2"] and meta["obs_dim"] == 2
     events = list((smoke_run / "tb").glob("events.out.tfevents.*"))
     assert events and sum(p.stat().st_size for p in events) > 1000
-    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
     acc = EventAccumulator(str(smoke_run / "tb"))
     acc.Reload()
@@ -195,7 +196,6 @@ def test_multirun_into_a_temp_dir(tmp_path):
 
 
 def test_keep_best_exports_the_best_evaluated_policy(make_cfg, tmp_path):
-    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
     cfg = make_cfg("+exp=smoke", "trainer.episodes=5", "trainer.eval_every=1", "trainer.keep=best")
     metrics = train(cfg)
@@ -224,3 +224,36 @@ def test_no_figure_is_left_open(logger, make_cfg):
     plt.close("all")
     train(make_cfg("+exp=smoke", "trainer.episodes=3", "trainer.eval_every=1", logger))
     assert plt.get_fignums() == []
+
+
+def _image_steps(run_dir: Path, tag: str) -> list[int]:
+    acc = EventAccumulator(str(run_dir / "tb"), size_guidance={"images": 0})
+    acc.Reload()
+    return [e.step for e in acc.Images(tag)]
+
+
+def test_figure_every_draws_fewer_images_and_changes_nothing_else(tmp_path):
+    """logger.figure_every=3 with eval_every=1 over 7 episodes: the closed-loop images of the
+    evaluations after episodes 3 and 6 and of the last one (after episode 7), at those
+    evaluations' env steps (of the 7 of figure_every=1); every metric the same as with images at
+    each evaluation."""
+    args = ("+exp=smoke", "trainer.episodes=7", "trainer.eval_every=1", "trainer.keep=best")
+    every = compose_config("train", [*args], tmp_path / "every")
+    sparse = compose_config("train", [*args, "logger.figure_every=3"], tmp_path / "sparse")
+    m_every, m_sparse = train(every), train(sparse)
+    tag = "eval/train_start"
+    all_steps = _image_steps(Path(every.paths.output_dir), tag)
+    scalars = EventAccumulator(str(Path(every.paths.output_dir) / "tb"))
+    scalars.Reload()
+    eval_steps = [e.step for e in scalars.Scalars("eval/train_start/rms_e1")]
+    assert all_steps == eval_steps and len(eval_steps) == 7  # after episodes 1..6, the last
+    per_episode = eval_steps[0]  # smoke: a fixed horizon, so env steps = episodes × horizon
+    want = [3 * per_episode, 6 * per_episode, 7 * per_episode]
+    assert _image_steps(Path(sparse.paths.output_dir), tag) == want
+    for key in ("final", "episode_returns", "policy_episode", "episodes_to_threshold"):
+        assert m_sparse[key] == m_every[key]
+
+
+def test_figure_every_below_one_is_refused(make_cfg):
+    with pytest.raises(ConfigError, match=r"logger.figure_every=0: must be an integer >= 1"):
+        train(make_cfg("+exp=smoke", "logger.figure_every=0"))

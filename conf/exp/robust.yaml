@@ -58,6 +58,8 @@ trainer:
   selection_key: [mean_group_median_rms_e1, p90_rms_e1]
   report_suites: [test]
   progress: true
+logger:
+  figure_every: 10   # TensorBoard's closed-loop images at every 10th evaluation (metrics unchanged)
 figures:
   write: true
 tags: [robust, d_hat]

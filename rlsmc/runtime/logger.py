@@ -6,7 +6,7 @@ from pathlib import Path
 
 from torch.utils.tensorboard import SummaryWriter
 
-from rlsmc.runtime.keys import node
+from rlsmc.runtime.keys import ge, key, node
 
 
 @node
@@ -15,6 +15,9 @@ class LoggerConfig:
 
     enabled: bool
     figures: bool  # closed-loop and generalisation plots as images at each evaluation
+    # ... the periodic closed-loop images only every this many evaluations (and at the run's end):
+    # drawing them is most of a population's evaluation time (docs/bench); metrics unchanged
+    figure_every: int = key(ge(1))
 
 
 class Logger:

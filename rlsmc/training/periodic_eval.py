@@ -43,11 +43,13 @@ def evaluate_policy(
     step: int,
     out: Path | None = None,
     trajs: dict[str, dict[str, torch.Tensor]] | None = None,
+    figures: bool = True,
 ) -> dict[str, dict]:
     """{start: metrics} of `policy` rolled out from every start (eval.horizon samples); logged
     against env step `step` (scalars, and the closed loop beside the nominal trajectory
     `nominal[start]`) unless `logger` is None; written to out/eval_<start>/ if `out` is given.
-    `trajs`: that rollout already made ({start: single-copy trajectory}, a population's)."""
+    `trajs`: that rollout already made ({start: single-copy trajectory}, a population's).
+    `figures`: False skips this evaluation's closed-loop images (logger.figure_every)."""
     if trajs is None:
         horizon = int(cfg.eval.horizon)
         trajs = rollout_starts(loop, policy, starts, cfg.eval.xhat0, horizon, cfg.env)
@@ -70,6 +72,6 @@ def evaluate_policy(
             },
             step,
         )
-        if logger.wants_figures:
+        if figures and logger.wants_figures:
             logger.figure(f"eval/{name}", closed_loop_figure(traj, nominal[name], name), step)
     return results

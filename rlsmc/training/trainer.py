@@ -266,6 +266,7 @@ class Trainer:
             c.env_steps,
             out=out_dir,
             trajs=starts_trajs,
+            figures=self.figures_due(),
         )
         rms = results["train_start"]["rms_e"][0]
         if c.episodes_to_threshold is None and rms <= float(self.cfg.trainer.threshold_rms_e1):
@@ -275,6 +276,17 @@ class Trainer:
             weights = self.agent.actor.module.state_dict()
             self.best["actor"] = {k: v.detach().clone() for k, v in weights.items()}
         return results
+
+    def figures_due(self) -> bool:
+        """Whether this evaluation draws its closed-loop images: logger.figure_every = N draws
+        them at the evaluations after multiples of N × trainer.eval_every episodes and at the
+        run's end (N = 1: at every one). A function of the episodes ended: a resumed run draws
+        where its uninterrupted twin does."""
+        every, n = int(self.cfg.logger.figure_every), int(self.cfg.trainer.eval_every)
+        episodes = self.counters.episodes
+        if every == 1 or n == 0 or episodes >= int(self.cfg.trainer.episodes):
+            return True
+        return episodes % (n * every) == 0
 
     def evaluate_last(self, rollouts: tuple | None = None) -> dict:
         """The final evaluation of the last policy (written to the run dir unless keep=best);
