@@ -121,10 +121,23 @@ def test_eval_compile_gives_the_eager_rollouts(tmp_path):
     per-copy references and truths) give the eager trajectories to 1e-12."""
     cfg = compose_config("train", [*OVER, "trainer.episodes=1", "eval.compile=true"], tmp_path)
     pop = PopulationTrainer(cfg)
-    assert pop.evaluation.loop is not pop.agents[0].loop
+    compiled_loop, eager_loop = pop.evaluation.loop, pop.agents[0].loop
+    assert compiled_loop is not eager_loop and compiled_loop._advance is not None
+    used: list[str] = []
+    for name, loop in (("compiled", compiled_loop), ("eager", eager_loop)):
+        advance = loop.advance
+
+        def spy(*args, _name=name, _advance=advance, **kwargs):
+            used.append(_name)
+            return _advance(*args, **kwargs)
+
+        loop.advance = spy
     compiled = pop.evaluation()
-    pop.evaluation.loop = pop.agents[0].loop  # the agents' own (eager) loop
+    assert set(used) == {"compiled"}  # the compiled loop is the one rolled out
+    used.clear()
+    pop.evaluation.loop = eager_loop  # the agents' own (eager) loop
     eager = pop.evaluation()
+    assert set(used) == {"eager"}
     for (cs, csuite), (es, esuite) in zip(compiled, eager, strict=True):
         for got, want in [*zip(cs.values(), es.values(), strict=True), (csuite, esuite)]:
             for key in want:

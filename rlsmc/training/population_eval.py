@@ -57,10 +57,17 @@ class AgentsCases:
         self.noise_groups = list(parts or [self.C]) * K
         assert sum(self.noise_groups) == K * self.C
 
-    def __call__(self, policy: Callable[[Tensor], Tensor], horizon: int, env_cfg) -> list[Traj]:
-        """The rollout of `policy` on every copy ([K·C, obs] -> [K·C]); agent k's [C, …] slices."""
+    def __call__(
+        self,
+        policy: Callable[[Tensor], Tensor],
+        horizon: int,
+        env_cfg,
+        loop: CoupledPlants | None = None,
+    ) -> list[Traj]:
+        """The rollout of `policy` on every copy ([K·C, obs] -> [K·C]); agent k's [C, …] slices.
+        `loop`: another loop of the same plants (the compiled one), else the one built with."""
         traj = rollout(
-            self.loop,
+            loop or self.loop,
             policy,
             self.x0,
             self.xhat0,
@@ -144,7 +151,7 @@ class PopulationEvaluation:
         stacked `actor` (default: the population's, i.e. its current weights)."""
         policy = stacked_policy(actor or self.actor, self.K, self.C, self.device)
         out = []
-        for traj in self.cases(policy, self.horizon, self.env_cfg):
+        for traj in self.cases(policy, self.horizon, self.env_cfg, self.loop):
             starts, *suite = split_rows(traj, self.parts)
             out.append((_per_start(self.starts, starts), suite[0] if suite else None))
         return out
