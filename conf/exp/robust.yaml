@@ -1,7 +1,7 @@
 # @package _global_
 # The recommended recipe (issue 14, docs/results/exploration.md): a correction for the plant,
-# not for one trajectory. paper_improved's observation and critic step with 64-wide networks
-# (plant_base), trained over distributions and selected on validation:
+# not for one trajectory. paper_improved's observation and critic step with 128-wide networks
+# (9.), trained over distributions and selected on validation:
 # 1. starts drawn from the operating region [-2, 2]^2 (x_hat0 = x0);
 # 2. the true plant's m, k within ±10 %, c_quad, b within ±20 % of the paper's truth, redrawn
 #    per episode and env copy (the test suite's plants lie outside: m ±15 %, c_quad, b ±30 %);
@@ -29,6 +29,10 @@
 #    validation_groups (the test suite's kinds of case at other values) by the mean of the groups'
 #    medians, then p90 (E36/E37; adopted over E34 on fresh seeds 10-14 by the rule written before
 #    they ran: exploration.md, "The confirmation on seeds 10-14").
+# 9. 128-wide actor and critic (plant_base's are 64 wide; E38, adopted over E37 on fresh seeds
+#    15-19 by the rule written before they ran: validation_groups p90 IQM 0.036 against 0.057,
+#    the group medians' intervals overlapping; ~12 min of one core per seed as a population).
+#    E37, the same at 64 wide, is `+exp=robust_e37`.
 defaults:
   - plant_base
   - override /uncertainty: randomise
@@ -47,6 +51,12 @@ uncertainty:
   randomise: {m: [0.72, 0.88], c_quad: [1.76, 2.64], k: [4.95, 6.05], b: [1.2, 1.8]}
 actor:
   inputs: [e, x, x_hat, ref, d_hat]
+  hidden: [128, 128]
+  linear: 32
+critic:
+  obs_hidden: [128]
+  action_hidden: [128]
+  joint_hidden: [128, 128]
 loss:
   loss_function: smooth_l1
 trainer:

@@ -4,7 +4,7 @@
 # recorded commands still run. `+exp=robust` before reference draws, the Huber loss, 3,200
 # episodes and validation_groups joined it (E36/E37, fifteenth session), pinned here.
 defaults:
-  - robust
+  - robust_e37
   - _self_
 env:
   reference_draws: null
