@@ -13,9 +13,13 @@
 # The test suite is for reporting only: nothing here selects a policy.
 suite: test
 rows:
-  - {name: "recommended (`+exp=robust`: draws, Huber, d_hat, selected on validation_groups: E37; one population job)",
+  - {name: "recommended (`+exp=robust`: E37 with 128-wide networks, E38; seeds 15-19, one population job)",
      runs: docs/results/robust/agent_*}
-  - {name: "the recipe on fresh seeds 10-14 (its confirmation)",
+  - {name: "E37 on seeds 15-19 (E38's confirmation arm)",
+     runs: docs/results/exploration_runs/confirm_e37_s15_19/agent_*}
+  - {name: "E37 (`+exp=robust_e37`: draws, Huber, d_hat, 64 wide, selected on validation_groups; seeds 0-4)",
+     runs: docs/results/robust_e37/agent_*}
+  - {name: "E37 on fresh seeds 10-14 (its confirmation)",
      runs: docs/results/exploration_runs/confirm_e37_s10_14/agent_*}
   - {name: "E34 on seeds 10-14, selected on validation_groups (the confirmation's other arm)",
      runs: docs/results/exploration_runs/confirm_e34g_s10_14/agent_*}

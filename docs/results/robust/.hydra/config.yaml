@@ -1,4 +1,4 @@
-seed: 0
+seed: 15
 device: cpu
 threads: 1
 debug: false
@@ -134,9 +134,9 @@ env:
 actor:
   name: smc_head
   hidden:
-  - 64
-  - 64
-  linear: 16
+  - 128
+  - 128
+  linear: 32
   squash: tanh
   mu_scale: 1.0
   inputs:
@@ -148,12 +148,12 @@ actor:
 critic:
   inputs: null
   obs_hidden:
-  - 64
+  - 128
   action_hidden:
-  - 64
+  - 128
   joint_hidden:
-  - 64
-  - 64
+  - 128
+  - 128
 exploration:
   sigma: 0.1
   theta: 0.15

@@ -1,4 +1,4 @@
-seed: 3
+seed: 18
 device: cpu
 threads: 1
 debug: false
@@ -22,7 +22,7 @@ eval:
     - 2.0
     - -1.0
 paths:
-  output_dir: /work/explore/e37_groups_sel/agent_3
+  output_dir: /work/explore/e38_w128_s15_19/agent_3
 plant:
   name: mass_spring_damper
   truth:
@@ -138,9 +138,9 @@ env:
 actor:
   name: smc_head
   hidden:
-  - 64
-  - 64
-  linear: 16
+  - 128
+  - 128
+  linear: 32
   squash: tanh
   mu_scale: 1.0
   inputs:
@@ -152,12 +152,12 @@ actor:
 critic:
   inputs: null
   obs_hidden:
-  - 64
+  - 128
   action_hidden:
-  - 64
+  - 128
   joint_hidden:
-  - 64
-  - 64
+  - 128
+  - 128
 exploration:
   sigma: 0.1
   theta: 0.15

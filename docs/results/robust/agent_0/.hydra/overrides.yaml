@@ -1,9 +1,9 @@
-- +exp=robust_dhat
-- trainer.episodes=3200
-- trainer.progress=false
+- +exp=robust
 - trainer.checkpoint_every=160
-- loss.loss_function=smooth_l1
-- env.reference_draws={design:{weight:1.25},sine:{amplitude:[0.5,1.8],omega:[0.5,2.2],offset:[-1.5,0.5]},smooth_step:{weight:0.25,end:[-1,1]}}
-- trainer.selection_suite=validation_groups
-- trainer.selection_key=[mean_group_median_rms_e1,p90_rms_e1]
-- seed=0
+- trainer.progress=false
+- actor.hidden=[128,128]
+- actor.linear=32
+- critic.obs_hidden=[128]
+- critic.action_hidden=[128]
+- critic.joint_hidden=[128,128]
+- seed=15

@@ -1,6 +1,6 @@
 hydra:
   run:
-    dir: /work/explore/e37_groups_sel
+    dir: /work/explore/e38_w128_s15_19
   sweep:
     dir: outputs/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
     subdir: ${hydra.job.num}_${hydra.job.override_dirname}
@@ -112,23 +112,23 @@ hydra:
   output_subdir: .hydra
   overrides:
     hydra:
-    - hydra.run.dir=/work/explore/e37_groups_sel
+    - hydra.run.dir=/work/explore/e38_w128_s15_19
     - hydra.mode=RUN
     task:
-    - +exp=robust_dhat
-    - seed=0
+    - +exp=robust
+    - seed=15
     - trainer.population=5
-    - trainer.episodes=3200
-    - trainer.progress=false
     - trainer.checkpoint_every=160
-    - loss.loss_function=smooth_l1
-    - env.reference_draws={design:{weight:1.25},sine:{amplitude:[0.5,1.8],omega:[0.5,2.2],offset:[-1.5,0.5]},smooth_step:{weight:0.25,end:[-1,1]}}
-    - trainer.selection_suite=validation_groups
-    - trainer.selection_key=[mean_group_median_rms_e1,p90_rms_e1]
+    - trainer.progress=false
+    - actor.hidden=[128,128]
+    - actor.linear=32
+    - critic.obs_hidden=[128]
+    - critic.action_hidden=[128]
+    - critic.joint_hidden=[128,128]
   job:
     name: train
     chdir: false
-    override_dirname: +exp=robust_dhat,env.reference_draws={design:{weight:1.25},sine:{amplitude:[0.5,1.8],omega:[0.5,2.2],offset:[-1.5,0.5]},smooth_step:{weight:0.25,end:[-1,1]}},loss.loss_function=smooth_l1,seed=0,trainer.checkpoint_every=160,trainer.episodes=3200,trainer.population=5,trainer.progress=false,trainer.selection_key=[mean_group_median_rms_e1,p90_rms_e1],trainer.selection_suite=validation_groups
+    override_dirname: +exp=robust,actor.hidden=[128,128],actor.linear=32,critic.action_hidden=[128],critic.joint_hidden=[128,128],critic.obs_hidden=[128],seed=15,trainer.checkpoint_every=160,trainer.population=5,trainer.progress=false
     id: ???
     num: ???
     config_name: train
@@ -144,20 +144,20 @@ hydra:
   runtime:
     version: 1.3.8
     version_base: '1.3'
-    cwd: /work/explore/code28
+    cwd: /work/explore/code29
     config_sources:
     - path: hydra.conf
       schema: pkg
       provider: hydra
-    - path: /work/explore/code28/conf
+    - path: /work/explore/code29/conf
       schema: file
       provider: main
     - path: ''
       schema: structured
       provider: schema
-    output_dir: /work/explore/e37_groups_sel
+    output_dir: /work/explore/e38_w128_s15_19
     choices:
-      exp: robust_dhat
+      exp: robust
       figures: default
       logger: tensorboard
       trainer: default

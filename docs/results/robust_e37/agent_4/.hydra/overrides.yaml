@@ -1,0 +1,9 @@
+- +exp=robust_dhat
+- trainer.episodes=3200
+- trainer.progress=false
+- trainer.checkpoint_every=160
+- loss.loss_function=smooth_l1
+- env.reference_draws={design:{weight:1.25},sine:{amplitude:[0.5,1.8],omega:[0.5,2.2],offset:[-1.5,0.5]},smooth_step:{weight:0.25,end:[-1,1]}}
+- trainer.selection_suite=validation_groups
+- trainer.selection_key=[mean_group_median_rms_e1,p90_rms_e1]
+- seed=4
