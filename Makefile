@@ -83,8 +83,9 @@ results: $(STAMP)
 		hydra.sweep.dir=docs/results/paper_improved 'hydra.sweep.subdir=seed_$${seed}'
 	$(MAKE) --no-print-directory results-robust
 
-# The recommended recipe's 5 seeds, 15-19, that decided its adoption (docs/results/robust/agent_<k>/)
-# as one population job (≈ 60-80 min of one core for the five), with their report over seeds (report.md, --suite test);
+# The recommended recipe's 5 seeds, 15-19, that decided its adoption
+# (docs/results/robust/agent_<k>/) as one population job (≈ 60-80 min of one core for the five),
+# with their report over seeds (report.md, --suite test);
 # and the SB3 peers on a recipe's training distribution and sample budget (docs/results/peers/):
 # 8 copies in one batched env, SB3's default update-to-data ratio (one gradient step per sample).
 results-robust: $(STAMP)
