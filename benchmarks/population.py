@@ -218,6 +218,8 @@ def evaluation(tmp: Path, repeats: int = 3) -> dict:
         1,
         warmup=1,
     )
+    kept = ratio(images, "no_images", "images")  # 1 - kept: the images' share, paired
+    share = {"median": 1 - kept["median"], "min": 1 - kept["max"], "max": 1 - kept["min"]}
 
     def figure(tight: bool):
         fig = closed_loop_figure(traj, traj, "train_start")
@@ -225,8 +227,6 @@ def evaluation(tmp: Path, repeats: int = 3) -> dict:
             fig.tight_layout()
         plt.close(fig)
 
-    kept = ratio(images, "no_images", "images")
-    share = {"median": 1 - kept["median"], "min": 1 - kept["max"], "max": 1 - kept["min"]}
     figs = interleaved(
         {"fixed_margins": lambda: figure(False), "tight_layout": lambda: figure(True)}, 5, 2
     )

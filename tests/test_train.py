@@ -196,7 +196,6 @@ def test_multirun_into_a_temp_dir(tmp_path):
 
 
 def test_keep_best_exports_the_best_evaluated_policy(make_cfg, tmp_path):
-
     cfg = make_cfg("+exp=smoke", "trainer.episodes=5", "trainer.eval_every=1", "trainer.keep=best")
     metrics = train(cfg)
     acc = EventAccumulator(str(Path(cfg.paths.output_dir) / "tb"))

@@ -57,17 +57,10 @@ class AgentsCases:
         self.noise_groups = list(parts or [self.C]) * K
         assert sum(self.noise_groups) == K * self.C
 
-    def __call__(
-        self,
-        policy: Callable[[Tensor], Tensor],
-        horizon: int,
-        env_cfg,
-        loop: CoupledPlants | None = None,
-    ) -> list[Traj]:
-        """The rollout of `policy` on every copy ([K·C, obs] -> [K·C]); agent k's [C, …] slices.
-        `loop`: another loop of the same plants (the compiled one), else the one built with."""
+    def __call__(self, policy: Callable[[Tensor], Tensor], horizon: int, env_cfg) -> list[Traj]:
+        """The rollout of `policy` on every copy ([K·C, obs] -> [K·C]); agent k's [C, …] slices."""
         traj = rollout(
-            loop or self.loop,
+            self.loop,
             policy,
             self.x0,
             self.xhat0,
@@ -124,15 +117,13 @@ class PopulationEvaluation:
         # eval.compile: the same plants and laws with the sample compiled (rlsmc/sim/coupled.py)
         compiled = bool(cfg.eval.get("compile", False))
         self.eager_loop: CoupledPlants = first.loop
-        self.loop: CoupledPlants = (
-            make_loop(cfg, make_physics(cfg), compile=True) if compiled else first.loop
-        )
+        loop = make_loop(cfg, make_physics(cfg), compile=True) if compiled else first.loop
         self.actor, self.device, self.K = actor, device, len(agents)
         self.horizon, self.env_cfg = int(cfg.eval.horizon), cfg.env
         self.q_u = [float(a.cfg.env.q_u) for a in agents]
-        self.starts, x0, xhat0 = _starts(cfg, self.loop.order)
-        truths = [self.loop.true] * len(x0)
-        refs = [self.loop.smc.reference] * len(x0)
+        self.starts, x0, xhat0 = _starts(cfg, loop.order)
+        truths = [loop.true] * len(x0)
+        refs = [loop.smc.reference] * len(x0)
         self.suite: Suite | None = None
         if first.selection.evaluator is not None:
             self.suite = first.selection.evaluator.suite
@@ -143,15 +134,25 @@ class PopulationEvaluation:
         self.parts = [len(self.starts)] + (
             [len(self.suite.cases)] if self.suite is not None else []
         )
-        self.cases = AgentsCases(self.loop, self.K, x0, xhat0, truths, refs, self.q_u, self.parts)
+        self.cases = AgentsCases(loop, self.K, x0, xhat0, truths, refs, self.q_u, self.parts)
         self.C = self.cases.C  # copies per agent
+
+    @property
+    def loop(self) -> CoupledPlants:
+        """The loop the periodic rollouts run on (eval.compile: the compiled one): the cases'
+        own, so that setting it changes what they roll out on (one place, not two to agree)."""
+        return self.cases.loop
+
+    @loop.setter
+    def loop(self, loop: CoupledPlants) -> None:
+        self.cases.loop = loop
 
     def __call__(self, actor: nn.Module | None = None) -> list[Rollouts]:
         """Agent k's (start trajectories, selection-suite trajectory or None) for every k, of the
         stacked `actor` (default: the population's, i.e. its current weights)."""
         policy = stacked_policy(actor or self.actor, self.K, self.C, self.device)
         out = []
-        for traj in self.cases(policy, self.horizon, self.env_cfg, self.loop):
+        for traj in self.cases(policy, self.horizon, self.env_cfg):
             starts, *suite = split_rows(traj, self.parts)
             out.append((_per_start(self.starts, starts), suite[0] if suite else None))
         return out
