@@ -15,6 +15,10 @@ suite: test
 rows:
   - {name: "recommended (`+exp=robust`: E37 with 128-wide networks, E38; seeds 15-19, one population job)",
      runs: docs/results/robust/agent_*}
+  - {name: "the recipe (E38) on fresh seeds 20-24 (a second seed set; no selection)",
+     runs: docs/results/exploration_runs/e38_s20_24/agent_*}
+  - {name: "E39: E38 at 4,800 episodes, seeds 15-19 (not kept; on seeds 20-24 it kept E38's policies)",
+     runs: docs/results/exploration_runs/e39_s15_19/agent_*}
   - {name: "E37 on seeds 15-19 (E38's confirmation arm)",
      runs: docs/results/exploration_runs/confirm_e37_s15_19/agent_*}
   - {name: "E37 (`+exp=robust_e37`: draws, Huber, d_hat, 64 wide, selected on validation_groups; seeds 0-4)",

@@ -1,0 +1,5 @@
+- +exp=robust
+- trainer.checkpoint_every=160
+- trainer.progress=false
+- seed=24
+- trainer.episodes=4800
