@@ -17,6 +17,13 @@ rows:
      runs: docs/results/robust/agent_*}
   - {name: "the recipe (E38) on fresh seeds 20-24 (a second seed set; no selection)",
      runs: docs/results/exploration_runs/e38_s20_24/agent_*}
+  - {name: "the recipe (E38) on fresh seeds 25-29 (a third seed set; no selection)",
+     runs: docs/results/exploration_runs/e38_s25_29/agent_*}
+  - {name: "the recipe (E38) over all 15 seeds it has run (15-29: the three sets above)",
+     runs: [docs/results/robust/agent_*, docs/results/exploration_runs/e38_s20_24/agent_*,
+            docs/results/exploration_runs/e38_s25_29/agent_*]}
+  - {name: "E40: E38 with gamma = 0.95, seeds 25-29 (not kept)",
+     runs: docs/results/exploration_runs/e40_g095_s25_29/agent_*}
   - {name: "E39: E38 at 4,800 episodes, seeds 15-19 (not kept; on seeds 20-24 it kept E38's policies)",
      runs: docs/results/exploration_runs/e39_s15_19/agent_*}
   - {name: "E37 on seeds 15-19 (E38's confirmation arm)",
