@@ -76,6 +76,7 @@ bench-all: $(STAMP)
 
 # The committed 5-seed results of the paper's experiment and of paper_improved (docs/results/).
 SEEDS ?= 0,1,2,3,4
+comma := ,
 results: $(STAMP)
 	$(BIN)/python scripts/train.py -m +exp=paper seed=$(SEEDS) trainer.progress=false \
 		hydra.sweep.dir=docs/results/paper 'hydra.sweep.subdir=seed_$${seed}'
@@ -94,15 +95,27 @@ results-robust: $(STAMP)
 	$(BIN)/python scripts/report.py docs/results/robust --suite test
 
 # The SB3 peers on the footing of E34, the recipe until the fifteenth session (docs/baselines.md:
-# its starts and plants, 112,000 samples; the committed peers'), observing what the recipe's
-# policy observes (its critic's t left out: SB3's policy and critic share one observation). The
-# current recipe's footing (reference draws, 224,000 samples): PEER_EXP=robust.
+# its starts and plants, 112,000 samples; the committed peers', docs/results/peers/), observing
+# what the recipe's policy observes (its critic's t left out: SB3's policy and critic share one
+# observation). The current recipe's footing (reference draws, 224,000 samples, ≈ 2 h of one core
+# per run): PEER_EXP=robust, into docs/results/peers_robust/. Each run checkpoints every 160
+# episodes' samples; the target picks up where it stopped: a run with metrics.json is done, one
+# with peer_checkpoint.pt resumes exactly (its resuming invocation's own Hydra dir goes to /tmp).
 PEER_EXP ?= robust_dhat
+PEER_DIR ?= docs/results/$(if $(filter robust_dhat,$(PEER_EXP)),peers,peers_$(PEER_EXP))
+PEER_ALGOS ?= td3 sac
 results-peers: $(STAMP)
-	$(BIN)/python scripts/train_peer.py -m +exp=$(PEER_EXP) seed=$(SEEDS) peer=td3,sac env.batch_size=8 \
-		'env.features=[e,x,x_hat,ref,d_hat]' \
-		+peer.kwargs.gradient_steps=8 trainer.progress=false hydra.sweep.dir=docs/results/peers \
-		'hydra.sweep.subdir=$${peer.algo}/seed_$${seed}'
+	@for algo in $(PEER_ALGOS); do for seed in $(subst $(comma), ,$(SEEDS)); do \
+	  dir=$(PEER_DIR)/$$algo/seed_$$seed; \
+	  if [ -f $$dir/metrics.json ]; then echo "$$dir: done"; continue; fi; \
+	  where=hydra.run.dir=$$dir; \
+	  if [ -f $$dir/peer_checkpoint.pt ]; then \
+	    where="trainer.resume=$$dir hydra.run.dir=$${TMPDIR:-/tmp}/rlsmc-resume/$$algo-$$seed"; fi; \
+	  echo "$$dir: $$where"; \
+	  $(BIN)/python scripts/train_peer.py +exp=$(PEER_EXP) seed=$$seed peer=$$algo env.batch_size=8 \
+	    'env.features=[e,x,x_hat,ref,d_hat]' +peer.kwargs.gradient_steps=8 \
+	    trainer.checkpoint_every=160 trainer.progress=false $$where || exit 1; \
+	done; done
 
 comparison: $(STAMP)
 	PY=$(BIN)/python scripts/comparison.sh $(ARGS)

@@ -187,3 +187,23 @@ def test_a_budget_that_cannot_change_is_refused(tmp_path, first, then, rule):
     assert proc.wait(timeout=120) == 2
     err = proc.stderr.read().strip().splitlines()
     assert len(err) == 1 and err[0].startswith("rlsmc: error: trainer.episodes=") and rule in err[0]
+
+
+def test_a_finished_run_keeping_its_best_trains_on_from_its_last_policy(tmp_path):
+    """trainer.keep=best: the run dir's final checkpoint holds the last policy, not the kept one
+    its exports hold, so that training on ends like the longer run."""
+    longer = tmp_path / "longer"
+    proc = _train("trainer.keep=best", f"hydra.run.dir={longer}")
+    assert proc.wait(timeout=300) == 0, proc.stderr.read()
+    run_dir = tmp_path / "run"
+    proc = _train("trainer.keep=best", "trainer.episodes=4", f"hydra.run.dir={run_dir}")
+    assert proc.wait(timeout=300) == 0, proc.stderr.read()
+    resumed = _train(
+        "trainer.keep=best", f"trainer.resume={run_dir}", f"hydra.run.dir={tmp_path / 'r'}"
+    )
+    assert resumed.wait(timeout=300) == 0, resumed.stderr.read()
+    kept = [
+        json.loads((d / "metrics.json").read_text())["policy_episode"] for d in (run_dir, longer)
+    ]
+    assert kept[0] == kept[1]
+    assert _result(run_dir) == _result(longer)

@@ -70,6 +70,18 @@ class BatchedPlantVecEnv(VecEnv):
         rewards = nxt["reward"].reshape(B).numpy().astype(np.float32)
         return obs, rewards, dones, infos
 
+    def get_state(self):
+        """(carrier, generator state): what the next step continues from (a checkpoint's)."""
+        if self._carrier is None:
+            raise RuntimeError("BatchedPlantVecEnv.get_state: before the first reset")
+        return self._carrier, self.env.rng.get_state()
+
+    def set_state(self, carrier, rng_state: torch.Tensor) -> None:
+        """Continue from get_state's (carrier, generator state); a pending seed is dropped."""
+        self._carrier = carrier.to(self.env.device)
+        self.env.rng.set_state(rng_state)
+        self._seed = None
+
     def close(self) -> None:
         pass
 

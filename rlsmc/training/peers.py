@@ -12,6 +12,15 @@ deterministic evaluations, episodes_to_threshold, trainer.keep (on the training 
 trainer.selection_suite), the report suites and the exported policy are the trainer's
 (rlsmc/training/trainer.py), so report.py, figures and scripts/evaluate.py controller=policy
 read a peer's run dir like any of ours.
+
+Checkpoints (trainer.checkpoint_every > 0; peer.vec_env=batched): SB3 learns in chunks of
+trainer.checkpoint_every × env.horizon env samples (that many episodes while none diverges),
+rounded up to whole vector steps, and the run's state is written between two chunks
+(rlsmc/training/peer_checkpoint.py); trainer.resume=<run dir> continues from it bit for bit, into
+that dir, as our trainer does. SB3's `learn(reset_num_timesteps=False)` in chunks is its single
+`learn` cut at step boundaries: nothing of a step is left half done, the env is not reset, and
+its learning rate is a number from the config (constant: the one schedule that would read the
+chunk's end).
 """
 
 from __future__ import annotations
@@ -37,7 +46,14 @@ from rlsmc.runtime.machine import machine_info
 from rlsmc.runtime.provenance import job_overrides, package_version
 from rlsmc.sim.observation import observation_layout
 from rlsmc.sim.physics import make_loop, make_physics
+from rlsmc.training.checkpoint import check_resumable, record_budget
 from rlsmc.training.peer_actor import peer_actor
+from rlsmc.training.peer_checkpoint import (
+    load_peer_checkpoint,
+    peer_state,
+    restore_peer,
+    save_peer_checkpoint,
+)
 
 # The trainer's evaluation, so a peer's final.<start> are computed exactly as ours.
 from rlsmc.training.periodic_eval import eval_starts as named_starts
@@ -92,8 +108,12 @@ def _check(cfg: DictConfig) -> None:
         raise ConfigError(f"trainer.eval_every={cfg.trainer.eval_every}: must be an integer >= 0")
     if cfg.trainer.keep not in ("last", "best"):
         raise ConfigError(f"trainer.keep={cfg.trainer.keep!r}: must be 'last' or 'best'")
-    if cfg.trainer.resume is not None:
-        raise ConfigError(f"trainer.resume={cfg.trainer.resume}: a peer run cannot be resumed")
+    checkpoints = cfg.trainer.checkpoint_every or cfg.trainer.resume is not None
+    if checkpoints and cfg.peer.vec_env != "batched":
+        raise ConfigError(
+            f"peer.vec_env={cfg.peer.vec_env}: a peer run checkpoints and resumes with the batched"
+            " env only (or set trainer.checkpoint_every=0)"
+        )
     if not cfg.peer.action_bound > 0:
         raise ConfigError(f"peer.action_bound={cfg.peer.action_bound}: must be > 0")
     if cfg.peer.total_timesteps is not None and cfg.peer.total_timesteps < 1:
@@ -132,6 +152,15 @@ def make_model(cfg: DictConfig, loop):
         raise ConfigError(f"peer.kwargs={kwargs}: {algo.__name__} rejects them ({err})") from None
 
 
+def _chunk(cfg: DictConfig, copies: int) -> int | None:
+    """Env samples between two checkpoints (None: no checkpoints): trainer.checkpoint_every ×
+    env.horizon, rounded up to whole steps of the `copies` env copies."""
+    every = int(cfg.trainer.checkpoint_every)
+    if not every:
+        return None
+    return -(-every * int(cfg.env.horizon) // copies) * copies
+
+
 def _callback(on_step):
     from stable_baselines3.common.callbacks import BaseCallback
 
@@ -147,6 +176,10 @@ def train_peer(cfg: DictConfig) -> dict:
     """Train cfg.peer.algo on the coupled plants; returns (and writes) the run's metrics."""
     t_start = time.perf_counter()
     _check(cfg)
+    resume = load_peer_checkpoint(cfg.trainer.resume) if cfg.trainer.resume else None
+    if resume is not None:
+        check_resumable(resume["config"], cfg)
+        record_budget(cfg.trainer.resume, resume["config"], cfg)
     make_tolerances(cfg.eval)  # a bad tolerance fails before training, not at its end
     torch.set_num_threads(int(cfg.threads))
     physics = make_physics(cfg)
@@ -155,11 +188,15 @@ def train_peer(cfg: DictConfig) -> dict:
     model = make_model(cfg, loop)
     module = peer_actor(model)
     device = model.device
-    out = Path(cfg.paths.output_dir)
-    logger = Logger(cfg.logger, out)
-    logger.text("config", f"```yaml\n{OmegaConf.to_yaml(cfg)}\n```")
+    out = Path(cfg.trainer.resume) if resume is not None else Path(cfg.paths.output_dir)
     counters = Counters()
     best: dict[str, dict] = {}
+    if resume is not None:  # after every seeding of the model's construction
+        restore_peer(resume, model, model.env, counters, cfg.trainer.resume)
+        best.update(resume["best"])
+    logger = Logger(cfg.logger, out, purge_step=counters.env_steps if resume else None)
+    if resume is None:
+        logger.text("config", f"```yaml\n{OmegaConf.to_yaml(cfg)}\n```")
     keep_best = cfg.trainer.keep == "best"
     selection = Selection(cfg, loop)
 
@@ -190,8 +227,12 @@ def train_peer(cfg: DictConfig) -> dict:
             best["actor"] = copy.deepcopy(model.actor.state_dict())
         return results
 
-    t_wall0 = time.perf_counter()
+    t_wall0 = time.perf_counter() - counters.wall_time_s
     every, budget = int(cfg.trainer.eval_every), sample_budget(cfg)
+
+    def checkpoint() -> None:
+        counters.wall_time_s = time.perf_counter() - t_wall0
+        save_peer_checkpoint(out, peer_state(cfg, model, model.env, counters, best))
 
     def on_step(env_steps: int, dones, infos) -> None:
         counters.env_steps = env_steps
@@ -213,10 +254,17 @@ def train_peer(cfg: DictConfig) -> dict:
             if every and counters.episodes % every == 0 and env_steps < budget:
                 evaluate()  # not at the budget's end: the final evaluation follows
 
-    model.learn(total_timesteps=budget, callback=_callback(on_step))
+    callback, chunk = _callback(on_step), _chunk(cfg, model.env.num_envs)
+    while model.num_timesteps < budget:  # SB3's learn, cut into chunks between checkpoints
+        steps = budget - model.num_timesteps
+        model.learn(min(steps, chunk or steps), callback=callback, reset_num_timesteps=False)
+        if chunk and model.num_timesteps < budget:
+            checkpoint()
     # Final deterministic evaluation of the last policy, or of the best evaluated one when
     # trainer.keep=best (on the training start, or on trainer.selection_suite), as the trainer.
     final = evaluate(out_dir=None if keep_best else out)
+    if chunk:  # the last policy's state: a run trained on past its budget goes on from it
+        checkpoint()
     if keep_best and "actor" in best:
         model.actor.load_state_dict(best["actor"])
         final = evaluate(out_dir=out, log=False)

@@ -306,6 +306,9 @@ class Trainer:
         cfg, c, out, actor = self.cfg, self.counters, self.out, self.agent.actor
         r = rollouts or FinalRollouts()
         final = r.last if r.last is not None else self.evaluate_last()
+        if cfg.trainer.checkpoint_every:  # the last policy's: training on goes on from it
+            c.wall_time_s = time.perf_counter() - self.t_wall0
+            self.checkpoint()
         if self.keep_best and "actor" in self.best:
             actor.module.load_state_dict(self.best["actor"])
             final = self.evaluate(out_dir=out, log=False, rollouts=r.kept)
@@ -338,8 +341,6 @@ class Trainer:
             "machine": machine_info(int(cfg.threads)),
         }
         write_json(out / "metrics.json", metrics)
-        if cfg.trainer.checkpoint_every:
-            self.checkpoint()
         self.logger.hparams(run_hparams(cfg, job_overrides()), hparam_metrics(metrics))
         self.logger.close()
         return metrics
