@@ -84,14 +84,14 @@ results: $(STAMP)
 		hydra.sweep.dir=docs/results/paper_improved 'hydra.sweep.subdir=seed_$${seed}'
 	$(MAKE) --no-print-directory results-robust
 
-# The recommended recipe's 5 seeds, 15-19, that decided its adoption
-# (docs/results/robust/agent_<k>/) as one population job (≈ 60-80 min of one core for the five),
+# The recommended recipe's 5 seeds, 30-34, that decided its adoption (E41, eighteenth session)
+# (docs/results/robust/agent_<k>/) as one population job (≈ 50-75 min of one core for the five),
 # with their report over seeds (report.md, --suite test);
 # and the SB3 peers on a recipe's training distribution and sample budget (docs/results/peers/):
 # 8 copies in one batched env, SB3's default update-to-data ratio (one gradient step per sample).
 results-robust: $(STAMP)
-	$(BIN)/python scripts/train.py +exp=robust seed=15 trainer.population=5 trainer.progress=false \
-		hydra.run.dir=docs/results/robust
+	$(BIN)/python scripts/train.py +exp=robust seed=30 trainer.population=5 trainer.checkpoint_every=160 \
+		trainer.progress=false hydra.run.dir=docs/results/robust
 	$(BIN)/python scripts/report.py docs/results/robust --suite test
 
 # The SB3 peers on the footing of E34, the recipe until the fifteenth session (docs/baselines.md:

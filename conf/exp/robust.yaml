@@ -10,8 +10,8 @@
 # 4. the reward weighs e2 by 0.1: -e1^2 - 0.1 e2^2 (the reported metric is RMS e1; the far starts'
 #    transients are large in e2) — with 3. the best of the runs in exploration.md (E16-E19);
 # 5. the critic observes the time t, the policy does not (env.features adds t, actor.inputs
-#    leaves it out): with gamma = 1 and a terminal horizon the value is the return over the samples
-#    left, and the sine reference gives t away only up to 2 pi < 7 s (E31: every seed's cases no
+#    leaves it out): with a terminal horizon the value is the (discounted, 10.) return over the
+#    samples left, and the sine reference gives t away only up to 2 pi < 7 s (E31: every seed's cases no
 #    worse than the nominal law, references 0.088 against 0.13; chosen on the validation suite);
 # 6. the kept policy is the best periodic evaluation on a validation suite (since 8.
 #    validation_groups, its groups' medians' mean, then p90; before, `validation`'s median, then
@@ -33,6 +33,10 @@
 #    15-19 by the rule written before they ran: validation_groups p90 IQM 0.036 against 0.057,
 #    the group medians' intervals overlapping; ~12 min of one core per seed as a population).
 #    E37, the same at 64 wide, is `+exp=robust_e37`.
+# 10. gamma = 0.98 (E41; a state's value looks ~50 of the 70 samples ahead), adopted over E38
+#    (the same with gamma = 1, `+exp=robust_e38`) on fresh seeds 30-34 by the rule written before
+#    they ran: validation_groups p90 IQM 0.030 against 0.040, the group medians' intervals
+#    overlapping (exploration.md, "gamma = 0.98 against the recipe on seeds 30-34").
 defaults:
   - plant_base
   - override /uncertainty: randomise
@@ -59,6 +63,7 @@ critic:
   joint_hidden: [128, 128]
 loss:
   loss_function: smooth_l1
+  gamma: 0.98
 trainer:
   episodes: 3200
   updates_per_step: 8

@@ -1,4 +1,4 @@
-seed: 15
+seed: 30
 device: cpu
 threads: 1
 debug: false
@@ -163,7 +163,7 @@ exploration:
   annealing_steps: 1000
 loss:
   name: ddpg
-  gamma: 1.0
+  gamma: 0.98
   loss_function: smooth_l1
   bootstrap_on_truncation: false
 buffer:
@@ -201,6 +201,7 @@ trainer:
 logger:
   enabled: true
   figures: true
+  figure_every: 10
 figures:
   write: true
   grid:

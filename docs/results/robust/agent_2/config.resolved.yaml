@@ -1,4 +1,4 @@
-seed: 17
+seed: 32
 device: cpu
 threads: 1
 debug: false
@@ -22,7 +22,7 @@ eval:
     - 2.0
     - -1.0
 paths:
-  output_dir: /work/explore/e38_w128_s15_19/agent_2
+  output_dir: /work/explore/e41_g098_s30_34/agent_2
 plant:
   name: mass_spring_damper
   truth:
@@ -167,7 +167,7 @@ exploration:
   annealing_steps: 1000
 loss:
   name: ddpg
-  gamma: 1.0
+  gamma: 0.98
   loss_function: smooth_l1
   bootstrap_on_truncation: false
 buffer:
@@ -205,6 +205,7 @@ trainer:
 logger:
   enabled: true
   figures: true
+  figure_every: 10
 figures:
   write: true
   grid:

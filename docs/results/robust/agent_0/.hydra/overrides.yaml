@@ -1,9 +1,5 @@
 - +exp=robust
 - trainer.checkpoint_every=160
 - trainer.progress=false
-- actor.hidden=[128,128]
-- actor.linear=32
-- critic.obs_hidden=[128]
-- critic.action_hidden=[128]
-- critic.joint_hidden=[128,128]
-- seed=15
+- loss.gamma=0.98
+- seed=30

@@ -1,6 +1,6 @@
 hydra:
   run:
-    dir: /work/explore/e38_w128_s15_19
+    dir: /work/explore/e41_g098_s30_34
   sweep:
     dir: outputs/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
     subdir: ${hydra.job.num}_${hydra.job.override_dirname}
@@ -112,23 +112,19 @@ hydra:
   output_subdir: .hydra
   overrides:
     hydra:
-    - hydra.run.dir=/work/explore/e38_w128_s15_19
+    - hydra.run.dir=/work/explore/e41_g098_s30_34
     - hydra.mode=RUN
     task:
     - +exp=robust
-    - seed=15
+    - seed=30
     - trainer.population=5
     - trainer.checkpoint_every=160
     - trainer.progress=false
-    - actor.hidden=[128,128]
-    - actor.linear=32
-    - critic.obs_hidden=[128]
-    - critic.action_hidden=[128]
-    - critic.joint_hidden=[128,128]
+    - loss.gamma=0.98
   job:
     name: train
     chdir: false
-    override_dirname: +exp=robust,actor.hidden=[128,128],actor.linear=32,critic.action_hidden=[128],critic.joint_hidden=[128,128],critic.obs_hidden=[128],seed=15,trainer.checkpoint_every=160,trainer.population=5,trainer.progress=false
+    override_dirname: +exp=robust,loss.gamma=0.98,seed=30,trainer.checkpoint_every=160,trainer.population=5,trainer.progress=false
     id: ???
     num: ???
     config_name: train
@@ -144,18 +140,18 @@ hydra:
   runtime:
     version: 1.3.8
     version_base: '1.3'
-    cwd: /work/explore/code29
+    cwd: /work/explore/code30
     config_sources:
     - path: hydra.conf
       schema: pkg
       provider: hydra
-    - path: /work/explore/code29/conf
+    - path: /work/explore/code30/conf
       schema: file
       provider: main
     - path: ''
       schema: structured
       provider: schema
-    output_dir: /work/explore/e38_w128_s15_19
+    output_dir: /work/explore/e41_g098_s30_34
     choices:
       exp: robust
       figures: default

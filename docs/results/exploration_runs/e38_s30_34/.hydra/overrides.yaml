@@ -1,0 +1,5 @@
+- +exp=robust
+- seed=30
+- trainer.population=5
+- trainer.checkpoint_every=160
+- trainer.progress=false

@@ -1,0 +1,10 @@
+- +exp=robust
+- seed=15
+- trainer.population=5
+- trainer.checkpoint_every=160
+- trainer.progress=false
+- actor.hidden=[128,128]
+- actor.linear=32
+- critic.obs_hidden=[128]
+- critic.action_hidden=[128]
+- critic.joint_hidden=[128,128]
