@@ -13,15 +13,18 @@
 # The test suite is for reporting only: nothing here selects a policy.
 suite: test
 rows:
-  - {name: "recommended (`+exp=robust`: E37 with 128-wide networks, E38; seeds 15-19, one population job)",
+  - {name: "recommended (`+exp=robust`: E38 with gamma = 0.98, E41; seeds 30-34, one population job)",
      runs: docs/results/robust/agent_*}
-  - {name: "the recipe (E38) on fresh seeds 20-24 (a second seed set; no selection)",
+  - {name: "E38 (`+exp=robust_e38`, gamma = 1; the recipe of sessions 16-17) on seeds 30-34 (E41's confirmation arm)",
+     runs: docs/results/exploration_runs/e38_s30_34/agent_*}
+  - {name: "E38 on seeds 15-19 (its adoption's arm)", runs: docs/results/robust_e38/agent_*}
+  - {name: "E38 on fresh seeds 20-24 (a second seed set; no selection)",
      runs: docs/results/exploration_runs/e38_s20_24/agent_*}
-  - {name: "the recipe (E38) on fresh seeds 25-29 (a third seed set; no selection)",
+  - {name: "E38 on fresh seeds 25-29 (a third seed set; no selection)",
      runs: docs/results/exploration_runs/e38_s25_29/agent_*}
-  - {name: "the recipe (E38) over all 15 seeds it has run (15-29: the three sets above)",
-     runs: [docs/results/robust/agent_*, docs/results/exploration_runs/e38_s20_24/agent_*,
-            docs/results/exploration_runs/e38_s25_29/agent_*]}
+  - {name: "E38 over all 20 seeds it has run (15-34: the four sets above)",
+     runs: [docs/results/robust_e38/agent_*, docs/results/exploration_runs/e38_s20_24/agent_*,
+            docs/results/exploration_runs/e38_s25_29/agent_*, docs/results/exploration_runs/e38_s30_34/agent_*]}
   - {name: "E40: E38 with gamma = 0.95, seeds 25-29 (not kept)",
      runs: docs/results/exploration_runs/e40_g095_s25_29/agent_*}
   - {name: "E39: E38 at 4,800 episodes, seeds 15-19 (not kept; on seeds 20-24 it kept E38's policies)",
