@@ -48,6 +48,9 @@ rows:
   - {name: "`+exp=paper_improved`", runs: docs/results/paper_improved/seed_*}
   - {name: "DDPG-MLP (`+exp=paper actor=mlp`)", runs: docs/results/ddpg_mlp/seed_*}
   - {name: "TD3 + SMC head (`+exp=paper loss=td3`)", runs: docs/results/td3_smc/seed_*}
+  - {name: "SB3 TD3 (`peer=td3`; the recipe's footing: `make results-peers PEER_EXP=robust`)",
+     runs: docs/results/peers_robust/td3/seed_*}
+  - {name: "SB3 SAC (`peer=sac`; the recipe's footing)", runs: docs/results/peers_robust/sac/seed_*}
   - {name: "SB3 TD3 (`peer=td3`; E34's footing)", runs: docs/results/peers/td3/seed_*}
   - {name: "SB3 SAC (`peer=sac`; E34's footing)", runs: docs/results/peers/sac/seed_*}
   - {name: nominal SMC, controller: nominal, dir: docs/results/suite_baselines/nominal,
