@@ -63,9 +63,7 @@ def training_state(cfg, agent, env, carrier: TensorDictBase, counters, best: dic
         "counters": dataclasses.asdict(counters),
         "best": best,
         "rng": {
-            "torch": torch.get_rng_state(),
-            "numpy": _numpy_rng_data(np.random.get_state()),
-            "python": _python_rng_data(random.getstate()),
+            **global_rngs(),
             "buffer": agent.generator.get_state(),
             "env": env.base_env.rng.get_state(),
         },
@@ -79,9 +77,7 @@ def restore_training(
     carrier tensordict the loop continues from. A state that does not fit this agent (other
     shapes, missing entries, values of the wrong type) is a ConfigError naming `run_dir`."""
     try:
-        for key, value in state["counters"].items():
-            _check_counter(counters, key, value)
-            setattr(counters, key, value)
+        restore_counters(counters, state["counters"])
         _check_best(state["best"], agent.actor.module.state_dict())
         agent.loss.load_state_dict(state["loss"])
         agent.opt_actor.load_state_dict(state["opt_actor"])
@@ -90,9 +86,7 @@ def restore_training(
         agent.explore.load_state_dict(state["explore"])
         carrier = _tensordict_from_data(state["carrier"]).to(env.device)
         rng = state["rng"]
-        torch.set_rng_state(rng["torch"])
-        np.random.set_state(_numpy_rng_state(rng["numpy"]))
-        random.setstate(_python_rng_state(rng["python"]))
+        set_global_rngs(rng)
         agent.generator.set_state(rng["buffer"])
         env.base_env.rng.set_state(rng["env"])
     except Exception as err:  # a crafted or foreign state: one line, not a traceback
@@ -177,11 +171,37 @@ def _buffer_state(buffer) -> dict:
     return buffer.state_dict()
 
 
-def save_checkpoint(folder: str | Path, state: dict[str, Any]) -> Path:
-    path = Path(folder) / FILENAME
+def save_checkpoint(folder: str | Path, state: dict[str, Any], filename: str = FILENAME) -> Path:
+    """folder/filename written atomically (temp file + rename); also the population's and the
+    SB3 peer's checkpoints."""
+    path = Path(folder) / filename
     with atomic_open(path, "wb") as fh:
         torch.save(state, fh)
     return path
+
+
+def global_rngs() -> dict:
+    """torch's, numpy's and python's global RNG states, as plain data (every checkpoint's)."""
+    return {
+        "torch": torch.get_rng_state(),
+        "numpy": _numpy_rng_data(np.random.get_state()),
+        "python": _python_rng_data(random.getstate()),
+    }
+
+
+def set_global_rngs(rng: dict) -> None:
+    """Set the global RNGs from global_rngs()'s entries of `rng`."""
+    torch.set_rng_state(rng["torch"])
+    np.random.set_state(_numpy_rng_state(rng["numpy"]))
+    random.setstate(_python_rng_state(rng["python"]))
+
+
+def restore_counters(counters, saved: dict) -> None:
+    """Set a Counters dataclass from its checkpointed dict, each value checked against its
+    field's declared type."""
+    for key, value in saved.items():
+        _check_counter(counters, key, value)
+        setattr(counters, key, value)
 
 
 def load_data(run_dir: str | Path, filename: str, keys: tuple[str, ...]) -> dict[str, Any]:
@@ -213,13 +233,18 @@ def load_data(run_dir: str | Path, filename: str, keys: tuple[str, ...]) -> dict
 
 def load_checkpoint(run_dir: str | Path) -> dict[str, Any]:
     state = load_data(run_dir, FILENAME, KEYS)
-    for key, kind in (("config", dict), ("counters", dict), ("best", dict), ("rng", dict)):
-        if not isinstance(state[key], kind):
-            raise ConfigError(
-                f"trainer.resume={run_dir}: corrupt {FILENAME} ({key!r} is a"
-                f" {type(state[key]).__name__}, not a {kind.__name__})"
-            )
+    check_dicts(state, ("config", "counters", "best", "rng"), run_dir, FILENAME)
     return state
+
+
+def check_dicts(state: dict, keys: tuple[str, ...], run_dir: str | Path, filename: str) -> None:
+    """state[key] is a dict for each of `keys`, else a ConfigError naming trainer.resume."""
+    for key in keys:
+        if not isinstance(state[key], dict):
+            raise ConfigError(
+                f"trainer.resume={run_dir}: corrupt {filename} ({key!r} is a"
+                f" {type(state[key]).__name__}, not a dict)"
+            )
 
 
 def _is_number(value: Any) -> bool:

@@ -13,7 +13,6 @@ uninterrupted one (tests/test_peer_resume.py)."""
 from __future__ import annotations
 
 import dataclasses
-import random
 from pathlib import Path
 
 import numpy as np
@@ -21,17 +20,17 @@ import torch
 
 from rlsmc.runtime.errors import ConfigError
 from rlsmc.runtime.hparams import flat_config
-from rlsmc.runtime.io import atomic_open, first_line
+from rlsmc.runtime.io import first_line
 from rlsmc.training.checkpoint import (
     _check_best,
-    _check_counter,
-    _numpy_rng_data,
-    _numpy_rng_state,
-    _python_rng_data,
-    _python_rng_state,
     _tensordict_data,
     _tensordict_from_data,
+    check_dicts,
+    global_rngs,
     load_data,
+    restore_counters,
+    save_checkpoint,
+    set_global_rngs,
 )
 
 FILENAME = "peer_checkpoint.pt"
@@ -96,9 +95,7 @@ def peer_state(cfg, model, venv, counters, best: dict) -> dict:
         "counters": dataclasses.asdict(counters),
         "best": best,
         "rng": {
-            "torch": torch.get_rng_state(),
-            "numpy": _numpy_rng_data(np.random.get_state()),
-            "python": _python_rng_data(random.getstate()),
+            **global_rngs(),
             "action_space": model.action_space.np_random.bit_generator.state,
         },
     }
@@ -109,9 +106,7 @@ def restore_peer(state: dict, model, venv, counters, run_dir: str | Path) -> Non
     fit this run (other networks or shapes, missing entries, values of the wrong type) is a
     ConfigError naming trainer.resume."""
     try:
-        for key, value in state["counters"].items():
-            _check_counter(counters, key, value)
-            setattr(counters, key, value)
+        restore_counters(counters, state["counters"])
         _check_best(state["best"], model.actor.state_dict())
         model.policy.load_state_dict(state["policy"])
         optimizers = _optimizers(model)
@@ -135,9 +130,7 @@ def restore_peer(state: dict, model, venv, counters, run_dir: str | Path) -> Non
         env = state["env"]
         venv.set_state(_tensordict_from_data(env["carrier"]), env["rng"])
         rng = state["rng"]
-        torch.set_rng_state(rng["torch"])
-        np.random.set_state(_numpy_rng_state(rng["numpy"]))
-        random.setstate(_python_rng_state(rng["python"]))
+        set_global_rngs(rng)
         model.action_space.np_random.bit_generator.state = rng["action_space"]
     except Exception as err:  # a crafted or foreign state: one line, not a traceback
         raise ConfigError(
@@ -147,18 +140,10 @@ def restore_peer(state: dict, model, venv, counters, run_dir: str | Path) -> Non
 
 
 def save_peer_checkpoint(folder: str | Path, state: dict) -> Path:
-    path = Path(folder) / FILENAME
-    with atomic_open(path, "wb") as fh:
-        torch.save(state, fh)
-    return path
+    return save_checkpoint(folder, state, FILENAME)
 
 
 def load_peer_checkpoint(run_dir: str | Path) -> dict:
     state = load_data(run_dir, FILENAME, KEYS)
-    for key in ("config", "counters", "best", "rng", "sb3", "replay", "env", "optimizers"):
-        if not isinstance(state[key], dict):
-            raise ConfigError(
-                f"trainer.resume={run_dir}: corrupt {FILENAME} ({key!r} is a"
-                f" {type(state[key]).__name__}, not a dict)"
-            )
+    check_dicts(state, tuple(k for k in KEYS if k != "policy"), run_dir, FILENAME)
     return state

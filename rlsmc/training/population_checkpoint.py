@@ -6,27 +6,23 @@ like rlsmc/training/checkpoint.py); written atomically, loaded with one-line err
 from __future__ import annotations
 
 import dataclasses
-import random
 from pathlib import Path
 
-import numpy as np
-import torch
 from tensordict import TensorDictBase
 
 from rlsmc.runtime.errors import ConfigError
 from rlsmc.runtime.hparams import flat_config
-from rlsmc.runtime.io import atomic_open, first_line
+from rlsmc.runtime.io import first_line
 from rlsmc.training.checkpoint import (
     _check_best,
-    _check_counter,
-    _numpy_rng_data,
-    _numpy_rng_state,
-    _python_rng_data,
-    _python_rng_state,
     _tensordict_data,
     _tensordict_from_data,
     check_resumable,
+    global_rngs,
     load_data,
+    restore_counters,
+    save_checkpoint,
+    set_global_rngs,
 )
 
 FILENAME = "population.pt"
@@ -46,9 +42,7 @@ def population_state(pop) -> dict:
             {"counters": dataclasses.asdict(a.counters), "best": a.best} for a in pop.agents
         ],
         "rng": {
-            "torch": torch.get_rng_state(),
-            "numpy": _numpy_rng_data(np.random.get_state()),
-            "python": _python_rng_data(random.getstate()),
+            **global_rngs(),
             "env": pop.env.base_env.rng.get_state(),
             "env_groups": [g.get_state() for g in pop.env.base_env.group_rngs or []],
         },
@@ -56,10 +50,7 @@ def population_state(pop) -> dict:
 
 
 def save_population(folder: str | Path, state: dict) -> Path:
-    path = Path(folder) / FILENAME
-    with atomic_open(path, "wb") as fh:
-        torch.save(state, fh)
-    return path
+    return save_checkpoint(folder, state, FILENAME)
 
 
 def load_population(run_dir: str | Path, cfg) -> dict:
@@ -73,9 +64,7 @@ def restore_population(state: dict, pop) -> TensorDictBase:
     """Load `state` into the population `pop`; the carrier the loop continues from."""
     try:
         for a, saved in zip(pop.agents, state["agents"], strict=True):
-            for key, value in saved["counters"].items():
-                _check_counter(a.counters, key, value)
-                setattr(a.counters, key, value)
+            restore_counters(a.counters, saved["counters"])
             _check_best(saved["best"], a.agent.actor.module.state_dict())
             a.best.clear()
             a.best.update(saved["best"])
@@ -84,9 +73,7 @@ def restore_population(state: dict, pop) -> TensorDictBase:
         pop.noise.load_state_dict(state["noise"])
         carrier = _tensordict_from_data(state["carrier"]).to(pop.env.device)
         rng = state["rng"]
-        torch.set_rng_state(rng["torch"])
-        np.random.set_state(_numpy_rng_state(rng["numpy"]))
-        random.setstate(_python_rng_state(rng["python"]))
+        set_global_rngs(rng)
         pop.env.base_env.rng.set_state(rng["env"])
         groups = pop.env.base_env.group_rngs or []
         for g, saved_state in zip(groups, rng["env_groups"], strict=True):
