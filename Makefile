@@ -97,10 +97,11 @@ results-robust: $(STAMP)
 # The SB3 peers on the footing of E34, the recipe until the fifteenth session (docs/baselines.md:
 # its starts and plants, 112,000 samples; the committed peers', docs/results/peers/), observing
 # what the recipe's policy observes (its critic's t left out: SB3's policy and critic share one
-# observation). The current recipe's footing (reference draws, 224,000 samples, ≈ 2 h of one core
-# per run): PEER_EXP=robust, into docs/results/peers_robust/. Each run checkpoints every 160
-# episodes' samples; the target picks up where it stopped: a run with metrics.json is done, one
-# with peer_checkpoint.pt resumes exactly (its resuming invocation's own Hydra dir goes to /tmp).
+# observation). The current recipe's footing (reference draws, 224,000 samples, ≈ 3 h of one
+# core per run on a 2 GHz EPYC): PEER_EXP=robust, into docs/results/peers_robust/. Each run
+# checkpoints every 160 episodes' samples; the target picks up where it stopped: a run with
+# metrics.json is done, one with peer_checkpoint.pt resumes exactly (its resuming invocation's own
+# Hydra dir goes to /tmp).
 PEER_EXP ?= robust_dhat
 PEER_DIR ?= docs/results/$(if $(filter robust_dhat,$(PEER_EXP)),peers,peers_$(PEER_EXP))
 PEER_ALGOS ?= td3 sac
