@@ -1,0 +1,5 @@
+- +exp=robust
+- seed=35
+- trainer.population=3
+- trainer.checkpoint_every=160
+- trainer.progress=false

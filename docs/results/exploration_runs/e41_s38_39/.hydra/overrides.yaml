@@ -1,0 +1,5 @@
+- +exp=robust
+- seed=38
+- trainer.population=2
+- trainer.checkpoint_every=160
+- trainer.progress=false

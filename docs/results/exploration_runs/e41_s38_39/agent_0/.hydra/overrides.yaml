@@ -1,0 +1,4 @@
+- +exp=robust
+- trainer.checkpoint_every=160
+- trainer.progress=false
+- seed=38
