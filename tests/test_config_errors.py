@@ -85,6 +85,11 @@ CASES = {
         ["+exp=smoke", "trainer.population=2", "+trainer.population_values.env.q_u=[0]"],
         ["trainer.population_values.env.q_u=[0]", "must be a list of 2 numbers"],
     ),
+    "policy_average_above_one": (
+        "train.py",
+        ["+exp=smoke", "trainer.policy_average=1.5"],
+        ["trainer.policy_average=1.5", "<= 1"],
+    ),
     "population_bf16": (
         "train.py",
         ["+exp=smoke", "trainer.population=2", "optim.bf16_autocast=true"],

@@ -186,7 +186,8 @@ def _complete(run_dir: Path) -> bool:
     "loss",
     # lr decay: rates set again after restore; a selection suite: each agent's best selection
     # key (a list, None before the first validation) restored; reference draws: the env's
-    # per-copy references restored; d_hat: the env's carried uncertainty estimate restored
+    # per-copy references restored; d_hat: the env's carried uncertainty estimate restored; an
+    # average of the actor's weights restored
     [
         "ddpg",
         "td3",
@@ -194,6 +195,8 @@ def _complete(run_dir: Path) -> bool:
         "ddpg trainer.selection_suite=validation",
         "ddpg +env.reference_draws={sine:{amplitude:[0.5,1.5]},smooth_step:{weight:0.5}}",
         "ddpg env.features=[e,x,d_hat]",
+        # the averaged actor (trainer.policy_average) restored, and selected on
+        "ddpg trainer.selection_suite=validation trainer.keep=best trainer.policy_average=0.05",
     ],
 )
 def test_sigkill_then_resume_matches_uninterrupted(tmp_path, loss):

@@ -95,14 +95,17 @@ def _holds_a_selection_key(run_dir: Path) -> bool:
     return state["counters"]["best_validation"] is not None
 
 
-def test_a_run_selecting_on_validation_resumes_exactly(tmp_path):
+@pytest.mark.parametrize("average", [(), ("trainer.policy_average=0.05",)])
+def test_a_run_selecting_on_validation_resumes_exactly(tmp_path, average):
     """Killed after a validation evaluation (the checkpoint then holds the best selection key, a
-    list; None before it), the resumed run ends like the uninterrupted one, kept policy included."""
+    list; None before it), the resumed run ends like the uninterrupted one, kept policy included;
+    with trainer.policy_average, the average of the actor's weights is restored too."""
+    selecting = (*SELECTING, *average)
     ref = tmp_path / "ref"
-    proc = _train(*SELECTING, f"hydra.run.dir={ref}")
+    proc = _train(*selecting, f"hydra.run.dir={ref}")
     assert proc.wait(timeout=300) == 0, proc.stderr.read()
     run_dir = tmp_path / "run"
-    proc = _train(*SELECTING, f"hydra.run.dir={run_dir}")
+    proc = _train(*selecting, f"hydra.run.dir={run_dir}")
     deadline = time.time() + 120
     while not _holds_a_selection_key(run_dir) and time.time() < deadline:
         time.sleep(0.05)
@@ -110,11 +113,13 @@ def test_a_run_selecting_on_validation_resumes_exactly(tmp_path):
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     assert killed
-    resumed = _train(*SELECTING, f"trainer.resume={run_dir}", f"hydra.run.dir={tmp_path / 'r'}")
+    resumed = _train(*selecting, f"trainer.resume={run_dir}", f"hydra.run.dir={tmp_path / 'r'}")
     assert resumed.wait(timeout=300) == 0, resumed.stderr.read()
     assert _result(run_dir) == _result(ref)
     kept = [json.loads((d / "metrics.json").read_text())["policy_episode"] for d in (run_dir, ref)]
     assert kept[0] == kept[1]
+    policies = [torch.load(d / "policy.pt", weights_only=True) for d in (run_dir, ref)]
+    assert all(torch.equal(policies[0][n], policies[1][n]) for n in policies[1])
 
 
 def test_resume_from_a_missing_dir_is_one_line(tmp_path):

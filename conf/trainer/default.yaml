@@ -16,6 +16,10 @@ selection_suite: null  # e.g. validation, validation_groups
 # mean over the suite's groups of each group's median)
 selection_key: [median_rms_e1, p90_rms_e1]
 report_suites: []      # e.g. [test]
+# The actor's weights averaged over the updates (avg <- avg + w (theta - avg) after each update,
+# a window of ~1/w updates) are what is evaluated, selected and kept, while training goes on
+# from the current ones (docs/training.md). 0: the current weights.
+policy_average: 0.0
 # A population: K independent agents trained in one process, batched (docs/sweeps.md); agent k
 # writes <run dir>/agent_<k>/ exactly as the single run of seed population_seeds[k] (null:
 # seed + k) and its per-agent values, e.g. population_values: {env: {q_u: [0, 0.1]}}.

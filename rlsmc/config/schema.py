@@ -29,7 +29,7 @@ from rlsmc.control.config import SMCConfig
 from rlsmc.dynamics.plants import PLANT
 from rlsmc.dynamics.reference import REFERENCE
 from rlsmc.dynamics.uncertainty import UncertaintyConfig
-from rlsmc.runtime.keys import Rule, each, ge, ge_key, gt, key, node, nonempty, one_of, pair
+from rlsmc.runtime.keys import Rule, each, ge, ge_key, gt, key, le, node, nonempty, one_of, pair
 from rlsmc.runtime.logger import LoggerConfig
 from rlsmc.runtime.validate import check_config, readers
 from rlsmc.sim.config import EnvConfig
@@ -86,6 +86,9 @@ class TrainerConfig:
         default=["median_rms_e1", "p90_rms_e1"],
     )
     report_suites: list[str] = key(default=[])
+    # the weight of each update in the average of the actor's weights that is evaluated, selected
+    # and kept (rlsmc/agent/weight_average.py); 0: the trained weights themselves
+    policy_average: float = key(ge(0), le(1), default=0.0)
     # a population of K agents in one process (rlsmc/training/population.py, docs/sweeps.md)
     population: int = key(ge(1), default=1)
     population_seeds: list[int] | None = key(each(ge(0)), default=None)  # null: seed, seed+1, …

@@ -101,6 +101,10 @@ def ge(bound: float) -> Rule:
     return Rule(f">= {_num(bound)}", lambda v: v >= bound)
 
 
+def le(bound: float) -> Rule:
+    return Rule(f"<= {_num(bound)}", lambda v: v <= bound)
+
+
 def lt(bound: float) -> Rule:
     return Rule(f"< {_num(bound)}", lambda v: v < bound)
 

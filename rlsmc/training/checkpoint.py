@@ -46,13 +46,21 @@ KEYS = (
 
 # Settings that may differ between a run and its resumption.
 RESUMABLE_DIFFS = ("trainer.resume", "trainer.progress", "paths.output_dir", "logger")
+# Settings added since checkpoints were first written, with the value that does what a run did
+# before them: a checkpoint without the key resumes when the run leaves it at that value.
+ADDED_SETTINGS = {"trainer.policy_average": 0.0}
 BUDGET = "trainer.episodes"  # may grow on resume: check_extended_budget
 
 
-def training_state(cfg, agent, env, carrier: TensorDictBase, counters, best: dict) -> dict:
+def training_state(
+    cfg, agent, env, carrier: TensorDictBase, counters, best: dict, average=None
+) -> dict:
     """Everything a resumed run needs to continue bit for bit (`agent`: rlsmc.agent.factory.Agent,
-    `env`: the TransformedEnv whose base env owns the noise generator, `counters`: a dataclass)."""
+    `env`: the TransformedEnv whose base env owns the noise generator, `counters`: a dataclass,
+    `average`: the WeightAverage of trainer.policy_average, if any)."""
+    averaged = {} if average is None else {"average": average.state_dict()}
     return {
+        **averaged,
         "config": flat_config(cfg),
         "loss": agent.loss.state_dict(),
         "opt_actor": agent.opt_actor.state_dict(),
@@ -98,6 +106,21 @@ def restore_training(
     return carrier
 
 
+def restore_average(state: dict, average, run_dir: str | Path | None = None) -> None:
+    """The averaged actor weights of a checkpoint (`state`: training_state's or a population's)
+    into `average` (a WeightAverage); a ConfigError naming `run_dir` when they do not fit."""
+    try:
+        weights = state["average"]
+        _check_best({"actor": weights}, average.module.state_dict())
+        average.load_state_dict(weights)
+    except Exception as err:
+        where = f"trainer.resume={run_dir}" if run_dir is not None else "trainer.resume"
+        raise ConfigError(
+            f"{where}: corrupt checkpoint (no averaged actor of this run:"
+            f" {type(err).__name__}: {first_line(err, 100)})"
+        ) from None
+
+
 def check_resumable(saved_config: dict, cfg) -> None:
     """A resumed run must use the checkpoint's configuration (but RESUMABLE_DIFFS), except that
     trainer.episodes may grow (check_extended_budget)."""
@@ -108,6 +131,8 @@ def check_resumable(saved_config: dict, cfg) -> None:
         if key == BUDGET and key in saved_config and now.get(key) != saved_config[key]:
             check_extended_budget(saved_config[key], cfg)
             continue
+        if key not in saved_config and ADDED_SETTINGS.get(key, ()) == now[key]:
+            continue  # added since that checkpoint, at the value runs had before it
         if key not in saved_config:
             raise ConfigError(
                 f"{key}={now[key]!r}: not in the checkpoint's configuration; "

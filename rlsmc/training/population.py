@@ -39,6 +39,7 @@ from rlsmc.agent.population_td3 import (
     write_loss_critics,
 )
 from rlsmc.agent.population_update import PopulationUpdater
+from rlsmc.agent.weight_average import WeightAverage
 from rlsmc.config.population import check_population, population_size
 from rlsmc.config.schema import validate_config
 from rlsmc.reporting.runs import POPULATION as MARKER  # report.py skips the dir
@@ -98,7 +99,6 @@ class PopulationTrainer:
         self.K, self.B = K, int(cfg.env.batch_size)
         self.td3 = cfg.loss.name == "td3"
         self.actor = stack_networks([a.agent.actor.module for a in self.agents])
-        self.evaluation = PopulationEvaluation(self.agents, self.actor, self.device)
         per = [a.cfg for a in self.agents]
         ex = cfg.exploration
         self.noise = PopulationOU(
@@ -139,6 +139,12 @@ class PopulationTrainer:
             fused=bool(cfg.optim.fused),
             **td3,
         )
+        # after the updater, whose flat parameters the stacked actor's are views of
+        rate = float(cfg.trainer.get("policy_average", 0.0))  # one rate for all agents
+        self.average = WeightAverage(self.actor, rate) if rate > 0 else None
+        # the stacked actor that is evaluated and kept (Trainer.evaluated)
+        self.evaluated = self.actor if self.average is None else self.average.module
+        self.evaluation = PopulationEvaluation(self.agents, self.evaluated, self.device)
         seeds = [int(c.seed) for c in per]
         self.replay = PopulationReplay(
             cfg.buffer.capacity, cfg.buffer.batch_size, seeds, self.device
@@ -238,6 +244,8 @@ class PopulationTrainer:
             for _ in range(int(self.cfg.trainer.updates_per_step)):
                 done = [a.counters.updates for a in self.agents]
                 out = self.updater(self.replay.sample(warm), mask, done)
+                if self.average is not None:
+                    self.average.update(mask)
                 la, lv, up, with_actor = (t.tolist() for t in out)
                 for k, a in enumerate(self.agents):
                     if not warm[k]:
@@ -294,7 +302,8 @@ class PopulationTrainer:
         kept_modules = []
         for k, a in enumerate(self.agents):
             module = deepcopy(a.agent.actor.module)
-            module.load_state_dict(a.best["actor"] if has_best[k] else agent_state(self.actor, k))
+            current = agent_state(self.evaluated, k)
+            module.load_state_dict(a.best["actor"] if has_best[k] else current)
             kept_modules.append(module)
         kept_actor = stack_networks(kept_modules)
         kept = self.evaluation(kept_actor) if any(has_best) else [None] * K
@@ -317,8 +326,11 @@ class PopulationTrainer:
     # -- agents' weights, checkpoint ------------------------------------------------------------
     def sync(self, k: int) -> None:
         """Agent k's actor and critic weights into its AgentRun's (single-run) modules."""
-        a = self.agents[k].agent
+        run = self.agents[k]
+        a = run.agent
         a.actor.module.load_state_dict(agent_state(self.actor, k))
+        if run.average is not None:
+            run.average.load_state_dict(agent_state(self.evaluated, k))
         if not self.td3:
             a.critic.module.load_state_dict(agent_state(self.critic, k))
             return

@@ -20,6 +20,7 @@ from rlsmc.training.checkpoint import (
     check_resumable,
     global_rngs,
     load_data,
+    restore_average,
     restore_counters,
     save_checkpoint,
     set_global_rngs,
@@ -32,7 +33,9 @@ KEYS = ("config", "updater", "replay", "noise", "carrier", "agents", "rng")
 def population_state(pop) -> dict:
     """Everything a resumed population needs to continue bit for bit (`pop`: PopulationTrainer)."""
     carrier: TensorDictBase = pop.carrier
+    averaged = {} if pop.average is None else {"average": pop.average.state_dict()}
     return {
+        **averaged,
         "config": flat_config(pop.cfg),
         "updater": pop.updater.state_dict(),
         "replay": pop.replay.state_dict(),
@@ -69,6 +72,8 @@ def restore_population(state: dict, pop) -> TensorDictBase:
             a.best.clear()
             a.best.update(saved["best"])
         pop.updater.load_state_dict(state["updater"])
+        if pop.average is not None:
+            restore_average(state, pop.average, pop.out)
         pop.replay.load_state_dict(state["replay"])
         pop.noise.load_state_dict(state["noise"])
         carrier = _tensordict_from_data(state["carrier"]).to(pop.env.device)

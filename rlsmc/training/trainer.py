@@ -24,6 +24,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 from rlsmc.agent.factory import STORED_KEYS, build_agent
 from rlsmc.agent.lr_schedule import decays, lr_factor
 from rlsmc.agent.update import replay_update
+from rlsmc.agent.weight_average import WeightAverage
 from rlsmc.config.population import check_population
 from rlsmc.config.schema import validate_config
 from rlsmc.evaluation.policy_io import export_run_policy
@@ -41,6 +42,7 @@ from rlsmc.training.checkpoint import (
     check_resumable,
     load_checkpoint,
     record_budget,
+    restore_average,
     restore_training,
     save_checkpoint,
     training_state,
@@ -107,6 +109,12 @@ class Trainer:
             )
             self.best.update(resume["best"])
             self.apply_lr_schedule()
+        # trainer.policy_average > 0: the average of the actor's weights is what is evaluated,
+        # selected and kept (rlsmc/agent/weight_average.py); training does not read it
+        rate = float(cfg.trainer.get("policy_average", 0.0))
+        self.average = WeightAverage(self.agent.actor.module, rate) if rate > 0 else None
+        if self.average is not None and resume is not None:
+            restore_average(resume, self.average, cfg.trainer.resume)
         purge = self.counters.env_steps if resume else resumed_at
         self.logger = Logger(cfg.logger, self.out, purge_step=purge)
         if resume is None and resumed_at is None:
@@ -169,6 +177,8 @@ class Trainer:
                 self.losses.append(
                     replay_update(self.agent.updater, self.agent.buffer, self.counters, self.device)
                 )
+                if self.average is not None:
+                    self.average.update()
         self.times["update"] += time.perf_counter() - t0
 
     def end_episode(self, step_td: TensorDictBase, copy: int, stored: torch.Tensor) -> None:
@@ -241,9 +251,15 @@ class Trainer:
             self.checkpoint()
 
     # -- evaluation, checkpoint, the end --------------------------------------------------------
+    @property
+    def evaluated(self) -> torch.nn.Module:
+        """The actor network that is evaluated and kept: the average of the weights
+        (trainer.policy_average), else the trained one."""
+        return self.agent.actor.module if self.average is None else self.average.module
+
     def policy(self, obs: torch.Tensor) -> torch.Tensor:
-        """The deterministic actor, CPU tensors in and out."""
-        return self.agent.actor.module(obs.to(self.device)).reshape(-1).cpu()
+        """The deterministic evaluated actor, CPU tensors in and out."""
+        return self.evaluated(obs.to(self.device)).reshape(-1).cpu()
 
     def evaluate(
         self, out_dir: Path | None = None, log: bool = True, rollouts: tuple | None = None
@@ -273,7 +289,7 @@ class Trainer:
             c.episodes_to_threshold = c.episodes
         if self.selection.improved(rms, c, self.policy, logger, c.env_steps, suite_traj):
             c.best_episode = c.episodes
-            weights = self.agent.actor.module.state_dict()
+            weights = self.evaluated.state_dict()
             self.best["actor"] = {k: v.detach().clone() for k, v in weights.items()}
         return results
 
@@ -295,7 +311,7 @@ class Trainer:
 
     def checkpoint(self) -> None:
         state = training_state(
-            self.cfg, self.agent, self.env, self.carrier, self.counters, self.best
+            self.cfg, self.agent, self.env, self.carrier, self.counters, self.best, self.average
         )
         save_checkpoint(self.out, state)
 
@@ -309,6 +325,9 @@ class Trainer:
         if cfg.trainer.checkpoint_every:  # the last policy's: training on goes on from it
             c.wall_time_s = time.perf_counter() - self.t_wall0
             self.checkpoint()
+        if self.average is not None:  # the averaged weights are the run's policy from here
+            actor.module.load_state_dict(self.average.state_dict())
+            self.average = None
         if self.keep_best and "actor" in self.best:
             actor.module.load_state_dict(self.best["actor"])
             final = self.evaluate(out_dir=out, log=False, rollouts=r.kept)
