@@ -6,6 +6,7 @@ matches between a population's agent and its single run, and resumes exactly."""
 from __future__ import annotations
 
 import copy
+import json
 
 import pytest
 import torch
@@ -94,7 +95,9 @@ def test_a_run_exports_the_average_and_trains_as_without_it(tmp_path):
     for key in ("episode_returns", "updates", "env_steps", "skipped_updates"):
         assert averaged[key] == plain[key], key
     assert averaged["final"] != plain["final"]  # what is evaluated is another policy
-    # the exported policy (keep=last) is the exponential average of the iterates
+    # the exported policy (keep=last) is the exponential average of the iterates, and says so
+    assert json.loads((tmp_path / "a" / "policy.json").read_text())["policy_average"] == w
+    assert "policy_average" not in json.loads((tmp_path / "plain" / "policy.json").read_text())
     exported = load_weights(tmp_path / "a")
     n = len(run.iterates) - 1
     assert n == averaged["updates"] >= 50
