@@ -84,8 +84,8 @@ results: $(STAMP)
 		hydra.sweep.dir=docs/results/paper_improved 'hydra.sweep.subdir=seed_$${seed}'
 	$(MAKE) --no-print-directory results-robust
 
-# The recommended recipe's 5 seeds, 30-34, that decided its adoption (E41, eighteenth session)
-# (docs/results/robust/agent_<k>/) as one population job (≈ 50-75 min of one core for the five),
+# The recommended recipe's 5 seeds, 30-34, that decided its adoption (E42, twentieth session)
+# (docs/results/robust/agent_<k>/) as one population job (≈ 65-120 min of one core for the five),
 # with their report over seeds (report.md, --suite test);
 # and the SB3 peers on a recipe's training distribution and sample budget (docs/results/peers/):
 # 8 copies in one batched env, SB3's default update-to-data ratio (one gradient step per sample).

@@ -13,12 +13,14 @@
 # The test suite is for reporting only: nothing here selects a policy.
 suite: test
 rows:
-  - {name: "recommended (`+exp=robust`: E38 with gamma = 0.98, E41; seeds 30-34, one population job)",
+  - {name: "recommended (`+exp=robust`: E41 keeping the average of the actor's weights, E42; seeds 30-34, one population job)",
      runs: docs/results/robust/agent_*}
+  - {name: "E41 (`+exp=robust_e41`: the same training, the trained weights kept; the recipe of sessions 18-19) on seeds 30-34",
+     runs: docs/results/robust_e41/agent_*}
   - {name: "E41 on fresh seeds 35-39 (a second seed set; no selection; two population jobs)",
      runs: [docs/results/exploration_runs/e41_s35_37/agent_*, docs/results/exploration_runs/e41_s38_39/agent_*]}
   - {name: "E41 over the 10 seeds it has run (30-39: the two sets above)",
-     runs: [docs/results/robust/agent_*, docs/results/exploration_runs/e41_s35_37/agent_*,
+     runs: [docs/results/robust_e41/agent_*, docs/results/exploration_runs/e41_s35_37/agent_*,
             docs/results/exploration_runs/e41_s38_39/agent_*]}
   - {name: "E38 (`+exp=robust_e38`, gamma = 1; the recipe of sessions 16-17) on seeds 30-34 (E41's confirmation arm)",
      runs: docs/results/exploration_runs/e38_s30_34/agent_*}

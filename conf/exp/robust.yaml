@@ -37,6 +37,11 @@
 #    (the same with gamma = 1, `+exp=robust_e38`) on fresh seeds 30-34 by the rule written before
 #    they ran: validation_groups p90 IQM 0.030 against 0.040, the group medians' intervals
 #    overlapping (exploration.md, "gamma = 0.98 against the recipe on seeds 30-34").
+# 11. the kept policy is the average of the actor's weights over ~5,000 updates
+#    (trainer.policy_average = 2e-4; E42): the same training, evaluated and selected on the
+#    average instead of the noisy iterates; adopted over E41 (the same without it,
+#    `+exp=robust_e41`) on seeds 30-34 by the rule written before it ran: validation_groups p90
+#    IQM 0.0295 against 0.0297, the group medians' intervals overlapping (exploration.md, E42).
 defaults:
   - plant_base
   - override /uncertainty: randomise
@@ -69,6 +74,7 @@ trainer:
   updates_per_step: 8
   eval_every: 20
   keep: best
+  policy_average: 2.0e-4
   selection_suite: validation_groups
   selection_key: [mean_group_median_rms_e1, p90_rms_e1]
   report_suites: [test]

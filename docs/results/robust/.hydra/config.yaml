@@ -192,6 +192,7 @@ trainer:
   - p90_rms_e1
   report_suites:
   - test
+  policy_average: 0.0002
   population: 5
   population_seeds: null
   population_values: {}

@@ -3,4 +3,4 @@
 - trainer.population=5
 - trainer.checkpoint_every=160
 - trainer.progress=false
-- loss.gamma=0.98
+- trainer.policy_average=2e-4

@@ -22,7 +22,7 @@ eval:
     - 2.0
     - -1.0
 paths:
-  output_dir: /work/explore/e41_g098_s30_34/agent_2
+  output_dir: /work/explore/e42_s30_34/agent_2
 plant:
   name: mass_spring_damper
   truth:
@@ -196,6 +196,7 @@ trainer:
   - p90_rms_e1
   report_suites:
   - test
+  policy_average: 0.0002
   population: 1
   population_seeds: null
   population_values: {}

@@ -1,5 +1,5 @@
 - +exp=robust
 - trainer.checkpoint_every=160
 - trainer.progress=false
-- loss.gamma=0.98
+- trainer.policy_average=2e-4
 - seed=32

@@ -1,6 +1,6 @@
 hydra:
   run:
-    dir: /work/explore/e41_g098_s30_34
+    dir: /work/explore/e42_s30_34
   sweep:
     dir: outputs/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
     subdir: ${hydra.job.num}_${hydra.job.override_dirname}
@@ -112,7 +112,7 @@ hydra:
   output_subdir: .hydra
   overrides:
     hydra:
-    - hydra.run.dir=/work/explore/e41_g098_s30_34
+    - hydra.run.dir=/work/explore/e42_s30_34
     - hydra.mode=RUN
     task:
     - +exp=robust
@@ -120,11 +120,11 @@ hydra:
     - trainer.population=5
     - trainer.checkpoint_every=160
     - trainer.progress=false
-    - loss.gamma=0.98
+    - trainer.policy_average=2e-4
   job:
     name: train
     chdir: false
-    override_dirname: +exp=robust,loss.gamma=0.98,seed=30,trainer.checkpoint_every=160,trainer.population=5,trainer.progress=false
+    override_dirname: +exp=robust,seed=30,trainer.checkpoint_every=160,trainer.policy_average=2e-4,trainer.population=5,trainer.progress=false
     id: ???
     num: ???
     config_name: train
@@ -140,18 +140,18 @@ hydra:
   runtime:
     version: 1.3.8
     version_base: '1.3'
-    cwd: /work/explore/code30
+    cwd: /work/explore/code42
     config_sources:
     - path: hydra.conf
       schema: pkg
       provider: hydra
-    - path: /work/explore/code30/conf
+    - path: /work/explore/code42/conf
       schema: file
       provider: main
     - path: ''
       schema: structured
       provider: schema
-    output_dir: /work/explore/e41_g098_s30_34
+    output_dir: /work/explore/e42_s30_34
     choices:
       exp: robust
       figures: default

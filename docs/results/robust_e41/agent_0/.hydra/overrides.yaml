@@ -1,0 +1,5 @@
+- +exp=robust
+- trainer.checkpoint_every=160
+- trainer.progress=false
+- loss.gamma=0.98
+- seed=30
