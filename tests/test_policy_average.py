@@ -28,6 +28,15 @@ def load_weights(run_dir) -> dict[str, torch.Tensor]:
     return torch.load(run_dir / "policy.pt", weights_only=True)
 
 
+def exponential_average(iterates: list[dict], w: float, name: str) -> torch.Tensor:
+    """avg_n = (1 − w)^n θ_0 + Σ_t w (1 − w)^(n − t) θ_t of parameter `name`, in float64."""
+    n = len(iterates) - 1
+    want = (1 - w) ** n * iterates[0][name].double()
+    for t in range(1, n + 1):
+        want += w * (1 - w) ** (n - t) * iterates[t][name].double()
+    return want
+
+
 SHORT = [
     "+exp=smoke",
     "trainer.episodes=6",  # 60 env steps, warm-up 8: 53 updates, one per env step
@@ -38,7 +47,7 @@ SHORT = [
 
 
 def test_the_average_is_the_exponential_average_of_the_iterates():
-    """avg_n = (1 − w)^n θ_0 + Σ_t w (1 − w)^(n − t) θ_t, summed in float64 from the iterates."""
+    """The average after 25 steps is exponential_average of the iterates."""
     torch.manual_seed(0)
     net, w = nn.Linear(3, 2), 0.1
     iterates = [copy.deepcopy(net.state_dict())]
@@ -49,12 +58,8 @@ def test_the_average_is_the_exponential_average_of_the_iterates():
                 p.add_(torch.randn_like(p))
         average.update()
         iterates.append(copy.deepcopy(net.state_dict()))
-    n = len(iterates) - 1
     for name, got in average.state_dict().items():
-        want = (1 - w) ** n * iterates[0][name].double()
-        for t in range(1, n + 1):
-            want += w * (1 - w) ** (n - t) * iterates[t][name].double()
-        assert torch.allclose(got.double(), want, atol=1e-6), name
+        assert torch.allclose(got.double(), exponential_average(iterates, w, name), atol=1e-6), name
 
 
 def test_a_stacked_average_moves_only_the_updated_agents_rows():
@@ -102,9 +107,7 @@ def test_a_run_exports_the_average_and_trains_as_without_it(tmp_path):
     n = len(run.iterates) - 1
     assert n == averaged["updates"] >= 50
     for name, got in exported.items():
-        want = (1 - w) ** n * run.iterates[0][name].double()
-        for t in range(1, n + 1):
-            want += w * (1 - w) ** (n - t) * run.iterates[t][name].double()
+        want = exponential_average(run.iterates, w, name)
         assert torch.allclose(got.double(), want, atol=1e-5), name
 
 

@@ -268,7 +268,7 @@ def export_run_policy(out: Path, actor, env, cfg, order: int) -> None:
     draws = cfg.env.get("reference_draws")
     if draws is not None:  # trained on references drawn per episode, not only cfg.reference
         meta["reference_draws"] = OmegaConf.to_container(draws, resolve=True)
-    average = float(cfg.trainer.get("policy_average", 0.0))
+    average = float(cfg.trainer.policy_average)
     if average > 0:  # the weights are the average of the iterates (rlsmc/agent/weight_average.py)
         meta["policy_average"] = average
     save_policy(out, module, example, meta)

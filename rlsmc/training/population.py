@@ -140,7 +140,7 @@ class PopulationTrainer:
             **td3,
         )
         # after the updater, whose flat parameters the stacked actor's are views of
-        rate = float(cfg.trainer.get("policy_average", 0.0))  # one rate for all agents
+        rate = float(cfg.trainer.policy_average)  # one rate for all agents
         self.average = WeightAverage(self.actor, rate) if rate > 0 else None
         # the stacked actor that is evaluated and kept (Trainer.evaluated)
         self.evaluated = self.actor if self.average is None else self.average.module

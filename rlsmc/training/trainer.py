@@ -111,7 +111,7 @@ class Trainer:
             self.apply_lr_schedule()
         # trainer.policy_average > 0: the average of the actor's weights is what is evaluated,
         # selected and kept (rlsmc/agent/weight_average.py); training does not read it
-        rate = float(cfg.trainer.get("policy_average", 0.0))
+        rate = float(cfg.trainer.policy_average)
         self.average = WeightAverage(self.agent.actor.module, rate) if rate > 0 else None
         if self.average is not None and resume is not None:
             restore_average(resume, self.average, cfg.trainer.resume)
