@@ -178,6 +178,15 @@ def _results(run_dir: Path) -> list[dict]:
     return out
 
 
+def _loop_times(run_dir: Path) -> list[dict]:
+    """loop_time_s of the population's summary, then of each agent's metrics."""
+    files = [
+        run_dir / "population.json",
+        *(run_dir / f"agent_{k}" / "metrics.json" for k in range(3)),
+    ]
+    return [json.loads(f.read_text())["loop_time_s"] for f in files]
+
+
 def _complete(run_dir: Path) -> bool:
     return all((run_dir / f"agent_{k}" / "metrics.json").is_file() for k in range(3))
 
@@ -234,9 +243,16 @@ def test_a_finished_population_trained_on_ends_like_the_longer_one(tmp_path):
     proc = _train("trainer.episodes=4", f"hydra.run.dir={run_dir}")
     assert proc.wait(timeout=300) == 0, proc.stderr.read()
     assert [r["episodes"] for r in _results(run_dir)] == [4, 4, 4]
+    first = _loop_times(run_dir)
     proc = _train(f"trainer.resume={run_dir}", f"hydra.run.dir={tmp_path / 'r'}")
     assert proc.wait(timeout=300) == 0, proc.stderr.read()
     assert _results(run_dir) == _results(ref)
+    # the loop's CPU time counts both segments (the checkpoint carried the first one's), in the
+    # population's summary and in every agent's metrics alike
+    then = _loop_times(run_dir)
+    assert all(t["cpu_total"] == first[0]["cpu"] > 0 for t in first)
+    want = first[0]["cpu"] + then[0]["cpu"]
+    assert all(t["cpu_total"] == pytest.approx(want, rel=1e-12) for t in then)
     for d in (run_dir, *(run_dir / f"agent_{k}" for k in range(3))):  # the budget recorded
         assert OmegaConf.load(d / "config.resolved.yaml").trainer.episodes == 8
         overrides = [str(o) for o in OmegaConf.load(d / ".hydra" / "overrides.yaml")]

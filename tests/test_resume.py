@@ -156,11 +156,20 @@ def test_a_finished_run_trained_on_ends_like_the_longer_run(reference, tmp_path)
     proc = _train("trainer.episodes=4", f"hydra.run.dir={run_dir}")
     assert proc.wait(timeout=300) == 0, proc.stderr.read()
     assert _result(run_dir)["episodes"] == 4
+    first = _loop_time(run_dir)
     resumed = _train(f"trainer.resume={run_dir}", f"hydra.run.dir={tmp_path / 'r'}")
     assert resumed.wait(timeout=300) == 0, resumed.stderr.read()
     assert _result(run_dir) == reference
+    # the loop's CPU time counts both segments: the checkpoint carried the first one's
+    then = _loop_time(run_dir)
+    assert first["cpu_total"] == first["cpu"] > 0
+    assert then["cpu_total"] == pytest.approx(first["cpu"] + then["cpu"], rel=1e-12)
     # the dir records the budget it ended with, as if started with it
     _assert_budget_recorded(run_dir, 8)
+
+
+def _loop_time(run_dir: Path) -> dict:
+    return json.loads((run_dir / "metrics.json").read_text())["loop_time_s"]
 
 
 def _assert_budget_recorded(run_dir: Path, episodes: int) -> None:

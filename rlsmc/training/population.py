@@ -187,13 +187,16 @@ class PopulationTrainer:
         wall0 = t0 - self.agents[0].counters.wall_time_s
         for a in self.agents:
             a.t_wall0, a.times = wall0, self.times
-        t_cpu = time.process_time()
+        self.t_cpu, self.cpu_before = time.process_time(), self.agents[0].counters.loop_cpu_s
         while not all(a.finished() for a in self.agents):
             active = [not a.finished() for a in self.agents]
             step_td = self.collect(active)
             self.update(active)
             self.end_episodes(step_td, active)
-        loop_s = {"wall": time.perf_counter() - t0, "cpu": time.process_time() - t_cpu}
+        loop_s = {"wall": time.perf_counter() - t0, "cpu": time.process_time() - self.t_cpu}
+        loop_s["cpu_total"] = self.cpu_before + loop_s["cpu"]  # with the segments before a resume
+        for a in self.agents:
+            a.counters.loop_cpu_s = loop_s["cpu_total"]
         metrics = []
         finals = self.final_evaluations()
         for k, a in enumerate(self.agents):
@@ -286,6 +289,9 @@ class PopulationTrainer:
                 due |= bool(every) and a.counters.episodes % every == 0
             a.prefetch = None
         if due:
+            cpu = self.cpu_before + time.process_time() - self.t_cpu
+            for a in self.agents:
+                a.counters.loop_cpu_s = cpu
             self.checkpoint()
 
     def final_evaluations(self) -> list[FinalRollouts]:

@@ -18,6 +18,7 @@ class Counters:
     best_validation: list[float] | None = None  # with a selection suite: its best selection key
     best_episode: int | None = None
     wall_time_s: float = 0.0
+    loop_cpu_s: float = 0.0  # CPU seconds of the training loop, over every resumed segment
     returns: list[float] = dataclasses.field(default_factory=list)
 
 

@@ -133,7 +133,8 @@ class Trainer:
     def run(self) -> dict:
         """Train to trainer.episodes episodes, then finish(); the run's metrics."""
         self.t_wall0 = time.perf_counter() - self.counters.wall_time_s
-        t_loop, t_loop_cpu = time.perf_counter(), time.process_time()
+        t_loop, self.t_loop_cpu = time.perf_counter(), time.process_time()
+        self.cpu_before = self.counters.loop_cpu_s  # the segments before a resume
         while not self.finished():
             step_td, stored = self.collect()
             self.update()
@@ -145,8 +146,12 @@ class Trainer:
                 self.checkpoint_periodically()
         self.progress.close()
         self.divergence.close(self.counters.diverged_episodes)
-        loop_s = {"wall": time.perf_counter() - t_loop, "cpu": time.process_time() - t_loop_cpu}
-        return self.finish(loop_s)
+        loop_s = {
+            "wall": time.perf_counter() - t_loop,
+            "cpu": time.process_time() - self.t_loop_cpu,
+        }
+        self.counters.loop_cpu_s = self.cpu_before + loop_s["cpu"]
+        return self.finish({**loop_s, "cpu_total": self.counters.loop_cpu_s})
 
     def finished(self) -> bool:
         """trainer.episodes episodes have ended (over all env copies)."""
@@ -248,6 +253,7 @@ class Trainer:
         every = int(self.cfg.trainer.checkpoint_every)
         if every and self.counters.episodes % every == 0:
             self.counters.wall_time_s = time.perf_counter() - self.t_wall0
+            self.counters.loop_cpu_s = self.cpu_before + time.process_time() - self.t_loop_cpu
             self.checkpoint()
 
     # -- evaluation, checkpoint, the end --------------------------------------------------------
@@ -355,7 +361,9 @@ class Trainer:
             "wall_time_s": c.wall_time_s,
             "process_wall_s": time.perf_counter() - self.t_start,  # setup, loop, final eval
             "time_split_s": self.times,
-            "loop_time_s": loop_s,  # this process's training loop (a resumed run: since resuming)
+            # this process's training loop (a resumed run: since resuming); cpu_total: with the
+            # segments before (up to the checkpoint it resumed from)
+            "loop_time_s": loop_s,
             "seed": int(cfg.seed),
             "machine": machine_info(int(cfg.threads)),
         }
