@@ -101,7 +101,8 @@ results-robust: $(STAMP)
 # core per run on a 2 GHz EPYC): PEER_EXP=robust, into docs/results/peers_robust/. Each run
 # checkpoints every 160 episodes' samples; the target picks up where it stopped: a run with
 # metrics.json is done, one with peer_checkpoint.pt resumes exactly (its resuming invocation's own
-# Hydra dir goes to /tmp).
+# Hydra dir goes to /tmp). trainer.policy_average=0: SB3 keeps the weights it trains (the average
+# the recipe keeps is our method, not the footing; train_peer.py refuses it).
 PEER_EXP ?= robust_dhat
 PEER_DIR ?= docs/results/$(if $(filter robust_dhat,$(PEER_EXP)),peers,peers_$(PEER_EXP))
 PEER_ALGOS ?= td3 sac
@@ -114,7 +115,7 @@ results-peers: $(STAMP)
 	    where="trainer.resume=$$dir hydra.run.dir=$${TMPDIR:-/tmp}/rlsmc-resume/$$algo-$$seed"; fi; \
 	  echo "$$dir: $$where"; \
 	  $(BIN)/python scripts/train_peer.py +exp=$(PEER_EXP) seed=$$seed peer=$$algo env.batch_size=8 \
-	    'env.features=[e,x,x_hat,ref,d_hat]' +peer.kwargs.gradient_steps=8 \
+	    'env.features=[e,x,x_hat,ref,d_hat]' +peer.kwargs.gradient_steps=8 trainer.policy_average=0 \
 	    trainer.checkpoint_every=160 trainer.progress=false $$where || exit 1; \
 	done; done
 

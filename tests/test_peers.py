@@ -133,6 +133,7 @@ def test_env_copies_share_the_budget(tmp_path):
         ("peer.action_bound=0", "peer.action_bound"),
         ("+peer.kwargs.bogus=1", "peer.kwargs"),
         ("peer.action_noise_std=-1", "peer.action_noise_std"),
+        ("trainer.policy_average=0.01", "trainer.policy_average"),
     ],
 )
 def test_bad_peer_settings_are_config_errors(tmp_path, override, key):

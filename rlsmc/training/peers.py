@@ -118,6 +118,12 @@ def _check(cfg: DictConfig) -> None:
         raise ConfigError(f"peer.action_bound={cfg.peer.action_bound}: must be > 0")
     if cfg.peer.total_timesteps is not None and cfg.peer.total_timesteps < 1:
         raise ConfigError(f"peer.total_timesteps={cfg.peer.total_timesteps}: must be >= 1")
+    average = float(cfg.trainer.policy_average)
+    if average > 0:  # SB3 trains, evaluates and keeps its own weights: no average to keep
+        raise ConfigError(
+            f"trainer.policy_average={average}: must be 0 for a peer (SB3 keeps the weights it"
+            " trains, not an average of them)"
+        )
     noise = cfg.peer.action_noise_std
     if noise is not None and (cfg.peer.algo != "td3" or not noise > 0):
         raise ConfigError(f"peer.action_noise_std={noise}: TD3 only, and > 0 (or null)")
