@@ -15,6 +15,11 @@ suite: test
 rows:
   - {name: "recommended (`+exp=robust`: E41 keeping the average of the actor's weights, E42; seeds 30-34, one population job)",
      runs: docs/results/robust/agent_*}
+  - {name: "E42 on fresh seeds 35-39 (its confirmation: the same training as E41's runs there; two population jobs)",
+     runs: [docs/results/exploration_runs/e42_s35_37/agent_*, docs/results/exploration_runs/e42_s38_39/agent_*]}
+  - {name: "E42 over the 10 seeds it has run (30-39: the two sets above)",
+     runs: [docs/results/robust/agent_*, docs/results/exploration_runs/e42_s35_37/agent_*,
+            docs/results/exploration_runs/e42_s38_39/agent_*]}
   - {name: "E41 (`+exp=robust_e41`: the same training, the trained weights kept; the recipe of sessions 18-19) on seeds 30-34",
      runs: docs/results/robust_e41/agent_*}
   - {name: "E41 on fresh seeds 35-39 (a second seed set; no selection; two population jobs)",

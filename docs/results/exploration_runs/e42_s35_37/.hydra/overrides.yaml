@@ -1,0 +1,6 @@
+- +exp=robust
+- seed=35
+- trainer.population=3
+- trainer.checkpoint_every=160
+- trainer.progress=false
+- trainer.policy_average=2e-4
