@@ -90,6 +90,11 @@ CASES = {
         ["+exp=smoke", "trainer.policy_average=1.5"],
         ["trainer.policy_average=1.5", "<= 1"],
     ),
+    "select_from_negative": (
+        "train.py",
+        ["+exp=smoke", "trainer.select_from=-1"],
+        ["trainer.select_from=-1", ">= 0"],
+    ),
     "population_bf16": (
         "train.py",
         ["+exp=smoke", "trainer.population=2", "optim.bf16_autocast=true"],

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 from omegaconf import OmegaConf
 
 from rlsmc.evaluation.aggregates import selection_key
@@ -93,6 +94,30 @@ def test_selection_key_orders_the_validation_aggregates(tmp_path, suite_calls):
     worst = [agg["worst_rms_e1"] for name, agg in suite_calls[:EPISODES]]
     assert [n for n, _ in suite_calls[:EPISODES]] == ["validation"] * EPISODES
     assert run["policy_episode"] == 1 + worst.index(min(worst))
+
+
+@pytest.mark.parametrize("select_from", [3, EPISODES + 1])
+def test_select_from_keeps_only_later_evaluations(tmp_path, suite_calls, select_from):
+    """trainer.select_from=k: every periodic evaluation is still scored, only those of episodes
+    >= k compete (the best of them kept); none from k on: the last policy, as keep=last. The
+    training itself is the same run's."""
+    run = _train(tmp_path / "from", "test", f"trainer.select_from={select_from}")
+    keys = [selection_key(agg) for name, agg in suite_calls[:EPISODES]]
+    assert [n for n, _ in suite_calls[:EPISODES]] == ["validation"] * EPISODES
+    if select_from <= EPISODES:
+        late = keys[select_from - 1 :]
+        assert run["policy_episode"] == select_from + late.index(min(late))
+    else:
+        assert run["policy_episode"] == EPISODES
+    suite_calls.clear()
+    last = _train(tmp_path / "last", "test", "trainer.keep=last")
+    assert run["episode_returns"] == last["episode_returns"]
+    if select_from > EPISODES:  # the last policy kept: keep=last's exports and final evaluation
+        assert run["final"]["train_start"] == last["final"]["train_start"]
+        weights = [
+            torch.load(tmp_path / d / "policy.pt", weights_only=True) for d in ("from", "last")
+        ]
+        assert all(torch.equal(weights[0][n], weights[1][n]) for n in weights[1])
 
 
 def test_selection_by_the_mean_of_group_medians(tmp_path, suite_reports):

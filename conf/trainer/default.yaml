@@ -16,6 +16,9 @@ selection_suite: null  # e.g. validation, validation_groups
 # mean over the suite's groups of each group's median)
 selection_key: [median_rms_e1, p90_rms_e1]
 report_suites: []      # e.g. [test]
+# keep=best keeps only a periodic evaluation at or after this episode (earlier ones are still
+# evaluated and logged); none after it: the last policy is kept. 0: every evaluation competes.
+select_from: 0
 # The actor's weights averaged over the updates (avg <- avg + w (theta - avg) after each update,
 # a window of ~1/w updates) are what is evaluated, selected and kept, while training goes on
 # from the current ones (docs/training.md). 0: the current weights.

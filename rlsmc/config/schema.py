@@ -86,6 +86,8 @@ class TrainerConfig:
         default=["median_rms_e1", "p90_rms_e1"],
     )
     report_suites: list[str] = key(default=[])
+    # keep=best: only evaluations at or after this episode may be kept (0: every one)
+    select_from: int = key(ge(0), default=0)
     # the weight of each update in the average of the actor's weights that is evaluated, selected
     # and kept (rlsmc/agent/weight_average.py); 0: the trained weights themselves
     policy_average: float = key(ge(0), le(1), default=0.0)

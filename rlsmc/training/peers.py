@@ -282,7 +282,9 @@ def train_peer(cfg: DictConfig) -> dict:
         "final": final,
         "episodes_to_threshold": counters.episodes_to_threshold,
         "policy_kept": cfg.trainer.keep,
-        "policy_episode": counters.best_episode if keep_best else counters.episodes,
+        "policy_episode": counters.best_episode
+        if keep_best and "actor" in best
+        else counters.episodes,
         "threshold_rms_e1": float(cfg.trainer.threshold_rms_e1),
         "episodes": counters.episodes,
         "env_steps": counters.env_steps,

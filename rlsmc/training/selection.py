@@ -56,6 +56,7 @@ class Selection:
                     )
         self.evaluator = None if self.suite is None else self._evaluator(self.suite)
         self.key_names = tuple(cfg.trainer.get("selection_key") or DEFAULT_SELECTION_KEY)
+        self.select_from = int(cfg.trainer.select_from)
         self.reports: dict[str, dict] = {}  # the latest report of each suite evaluated
 
     @property
@@ -83,14 +84,16 @@ class Selection:
     ) -> bool:
         """Whether the policy just evaluated beats the best so far, noting its score in
         `counters`: by RMS e1 from the training start `rms`, or with a selection suite by that
-        suite's trainer.selection_key (scored and logged here; `traj` as in `score`)."""
+        suite's trainer.selection_key (scored and logged here; `traj` as in `score`). Before
+        episode trainer.select_from nothing is kept (the suite is still scored and logged)."""
+        eligible = counters.episodes >= self.select_from
         if self.suite is None:
-            better = rms < counters.best_rms_e1  # NaN never wins
+            better = eligible and rms < counters.best_rms_e1  # NaN never wins
             if better:
                 counters.best_rms_e1 = rms
             return better
         key = self.score(policy, logger, step, traj)
-        better = key < tuple(counters.best_validation or (float("inf"),) * len(key))
+        better = eligible and key < tuple(counters.best_validation or (float("inf"),) * len(key))
         if better:
             counters.best_validation = list(key)
         return better

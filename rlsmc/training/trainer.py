@@ -350,7 +350,10 @@ class Trainer:
             "final": final,
             "episodes_to_threshold": c.episodes_to_threshold,
             "policy_kept": cfg.trainer.keep,
-            "policy_episode": c.best_episode if self.keep_best else c.episodes,
+            # the kept evaluation's episode; the last one's when none was kept (trainer.select_from)
+            "policy_episode": c.best_episode
+            if self.keep_best and "actor" in self.best
+            else c.episodes,
             "threshold_rms_e1": float(cfg.trainer.threshold_rms_e1),
             "episodes": c.episodes,
             "env_steps": c.env_steps,
