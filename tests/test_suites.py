@@ -49,7 +49,7 @@ def paper_cfg(*overrides):
 @pytest.fixture(scope="module")
 def suites():
     cfg = paper_cfg()
-    names = ("validation", "validation_groups", "test")
+    names = ("validation", "validation_groups", "test", "decision")
     return {n: make_suite(load_suite_node(n, "suite"), cfg) for n in names}
 
 
@@ -66,6 +66,23 @@ def test_test_and_validation_are_disjoint_and_exclude_the_training_case(suites):
     # no validation start lies on the test grid
     grid_starts = {c.x0 for c in test.cases if c.group == "grid"}
     assert not grid_starts & {c.x0 for c in val.cases}
+
+
+def test_the_decision_suite_is_disjoint_from_every_other_and_from_training(suites):
+    """conf/suite/decision.yaml decides between recipes: no case of it is a case of the test,
+    validation or validation_groups suite, nor the training case, and it has the test's groups
+    but the paper start (20 grid starts, 6 plants, 4 references)."""
+    decision = {c.key() for c in suites["decision"].cases}
+    for other in ("test", "validation", "validation_groups"):
+        assert not decision & {c.key() for c in suites[other].cases}, other
+        starts = {c.x0 for c in suites[other].cases if c.group in ("grid", "starts")}
+        assert not starts & {c.x0 for c in suites["decision"].cases if c.group == "grid"}
+    physics = make_physics(paper_cfg())
+    assert case_key([0.0, 0.0], [0.0, 0.0], physics.reference, physics.true) not in decision
+    counts = {
+        g: sum(c.group == g for c in suites["decision"].cases) for g in suites["decision"].groups
+    }
+    assert counts == {"grid": 20, "plants": 6, "references": 4}
 
 
 def test_test_grid_covers_the_operating_region(suites):
