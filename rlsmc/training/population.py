@@ -55,6 +55,7 @@ from rlsmc.training.population_checkpoint import (
 )
 from rlsmc.training.population_config import agent_configs, write_agent_dir
 from rlsmc.training.population_eval import PopulationEvaluation, Rollouts, nominal_rollouts
+from rlsmc.training.progress import LoopCpu
 from rlsmc.training.trainer import FinalRollouts, Trainer
 
 
@@ -187,14 +188,14 @@ class PopulationTrainer:
         wall0 = t0 - self.agents[0].counters.wall_time_s
         for a in self.agents:
             a.t_wall0, a.times = wall0, self.times
-        self.t_cpu, self.cpu_before = time.process_time(), self.agents[0].counters.loop_cpu_s
+        self.loop_cpu = LoopCpu(self.agents[0].counters.loop_cpu_s)
         while not all(a.finished() for a in self.agents):
             active = [not a.finished() for a in self.agents]
             step_td = self.collect(active)
             self.update(active)
             self.end_episodes(step_td, active)
-        loop_s = {"wall": time.perf_counter() - t0, "cpu": time.process_time() - self.t_cpu}
-        loop_s["cpu_total"] = self.cpu_before + loop_s["cpu"]  # with the segments before a resume
+        loop_s = {"wall": time.perf_counter() - t0, "cpu": self.loop_cpu.segment()}
+        loop_s["cpu_total"] = self.loop_cpu.before + loop_s["cpu"]  # with the resumed segments
         for a in self.agents:
             a.counters.loop_cpu_s = loop_s["cpu_total"]
         metrics = []
@@ -289,7 +290,7 @@ class PopulationTrainer:
                 due |= bool(every) and a.counters.episodes % every == 0
             a.prefetch = None
         if due:
-            cpu = self.cpu_before + time.process_time() - self.t_cpu
+            cpu = self.loop_cpu.total()
             for a in self.agents:
                 a.counters.loop_cpu_s = cpu
             self.checkpoint()

@@ -4,6 +4,7 @@ the time/… scalars logged at each episode's end, and the console progress bar.
 from __future__ import annotations
 
 import dataclasses
+import time
 
 
 @dataclasses.dataclass
@@ -20,6 +21,20 @@ class Counters:
     wall_time_s: float = 0.0
     loop_cpu_s: float = 0.0  # CPU seconds of the training loop, over every resumed segment
     returns: list[float] = dataclasses.field(default_factory=list)
+
+
+class LoopCpu:
+    """The training loop's CPU seconds since this process's loop began (`segment`) and with the
+    resumed segments before it, Counters.loop_cpu_s at the start (`total`)."""
+
+    def __init__(self, before: float) -> None:
+        self.before, self.t0 = before, time.process_time()
+
+    def segment(self) -> float:
+        return time.process_time() - self.t0
+
+    def total(self) -> float:
+        return self.before + self.segment()
 
 
 def time_scalars(times: dict[str, float], counters: Counters, elapsed: float) -> dict:

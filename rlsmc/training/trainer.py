@@ -50,7 +50,7 @@ from rlsmc.training.checkpoint import (
 from rlsmc.training.divergence import DivergenceWarnings
 from rlsmc.training.env import make_env
 from rlsmc.training.periodic_eval import eval_starts, evaluate_policy
-from rlsmc.training.progress import Counters, progress_bar, time_scalars
+from rlsmc.training.progress import Counters, LoopCpu, progress_bar, time_scalars
 from rlsmc.training.selection import Selection
 
 
@@ -133,8 +133,7 @@ class Trainer:
     def run(self) -> dict:
         """Train to trainer.episodes episodes, then finish(); the run's metrics."""
         self.t_wall0 = time.perf_counter() - self.counters.wall_time_s
-        t_loop, self.t_loop_cpu = time.perf_counter(), time.process_time()
-        self.cpu_before = self.counters.loop_cpu_s  # the segments before a resume
+        t_loop, self.loop_cpu = time.perf_counter(), LoopCpu(self.counters.loop_cpu_s)
         while not self.finished():
             step_td, stored = self.collect()
             self.update()
@@ -146,12 +145,9 @@ class Trainer:
                 self.checkpoint_periodically()
         self.progress.close()
         self.divergence.close(self.counters.diverged_episodes)
-        loop_s = {
-            "wall": time.perf_counter() - t_loop,
-            "cpu": time.process_time() - self.t_loop_cpu,
-        }
-        self.counters.loop_cpu_s = self.cpu_before + loop_s["cpu"]
-        return self.finish({**loop_s, "cpu_total": self.counters.loop_cpu_s})
+        loop_s = {"wall": time.perf_counter() - t_loop, "cpu": self.loop_cpu.segment()}
+        self.counters.loop_cpu_s = loop_s["cpu_total"] = self.loop_cpu.before + loop_s["cpu"]
+        return self.finish(loop_s)
 
     def finished(self) -> bool:
         """trainer.episodes episodes have ended (over all env copies)."""
@@ -253,7 +249,7 @@ class Trainer:
         every = int(self.cfg.trainer.checkpoint_every)
         if every and self.counters.episodes % every == 0:
             self.counters.wall_time_s = time.perf_counter() - self.t_wall0
-            self.counters.loop_cpu_s = self.cpu_before + time.process_time() - self.t_loop_cpu
+            self.counters.loop_cpu_s = self.loop_cpu.total()
             self.checkpoint()
 
     # -- evaluation, checkpoint, the end --------------------------------------------------------
