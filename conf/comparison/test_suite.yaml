@@ -17,9 +17,13 @@ rows:
      runs: docs/results/robust/agent_*}
   - {name: "E42 on fresh seeds 35-39 (its confirmation: the same training as E41's runs there; two population jobs)",
      runs: [docs/results/exploration_runs/e42_s35_37/agent_*, docs/results/exploration_runs/e42_s38_39/agent_*]}
-  - {name: "E42 over the 10 seeds it has run (30-39: the two sets above)",
+  - {name: "E42 on fresh seeds 40-44 (a third seed set: E43's control arm; one population job)",
+     runs: docs/results/exploration_runs/e42_s40_44/agent_*}
+  - {name: "E42 over the 15 seeds it has run (30-44: the three sets above)",
      runs: [docs/results/robust/agent_*, docs/results/exploration_runs/e42_s35_37/agent_*,
-            docs/results/exploration_runs/e42_s38_39/agent_*]}
+            docs/results/exploration_runs/e42_s38_39/agent_*, docs/results/exploration_runs/e42_s40_44/agent_*]}
+  - {name: "E43: E42 keeping only from episode 1,600 on (`trainer.select_from=1600`), seeds 40-44: E42's kept policies on every seed (not kept)",
+     runs: docs/results/exploration_runs/e43_s40_44/agent_*}
   - {name: "E41 (`+exp=robust_e41`: the same training, the trained weights kept; the recipe of sessions 18-19) on seeds 30-34",
      runs: docs/results/robust_e41/agent_*}
   - {name: "E41 on fresh seeds 35-39 (a second seed set; no selection; two population jobs)",

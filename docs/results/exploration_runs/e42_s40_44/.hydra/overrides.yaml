@@ -1,0 +1,7 @@
+- +exp=robust
+- seed=40
+- trainer.population=5
+- trainer.report_suites=[test,decision]
+- trainer.checkpoint_every=160
+- trainer.progress=false
+- trainer.resume=/work/explore/e42_s40_44

@@ -1,0 +1,5 @@
+- +exp=robust
+- trainer.report_suites=[test,decision]
+- trainer.checkpoint_every=160
+- trainer.progress=false
+- seed=43

@@ -1,0 +1,8 @@
+- +exp=robust
+- seed=40
+- trainer.population=5
+- trainer.report_suites=[test,decision]
+- trainer.checkpoint_every=160
+- trainer.progress=false
+- trainer.select_from=1600
+- trainer.resume=/work/explore/e43_s40_44

@@ -1,0 +1,6 @@
+- +exp=robust
+- trainer.report_suites=[test,decision]
+- trainer.checkpoint_every=160
+- trainer.progress=false
+- trainer.select_from=1600
+- seed=43
