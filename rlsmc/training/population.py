@@ -194,8 +194,7 @@ class PopulationTrainer:
             step_td = self.collect(active)
             self.update(active)
             self.end_episodes(step_td, active)
-        loop_s = {"wall": time.perf_counter() - t0, "cpu": self.loop_cpu.segment()}
-        loop_s["cpu_total"] = self.loop_cpu.before + loop_s["cpu"]  # with the resumed segments
+        loop_s = {"wall": time.perf_counter() - t0, **self.loop_cpu.seconds()}
         for a in self.agents:
             a.counters.loop_cpu_s = loop_s["cpu_total"]
         metrics = []

@@ -36,6 +36,11 @@ class LoopCpu:
     def total(self) -> float:
         return self.before + self.segment()
 
+    def seconds(self) -> dict[str, float]:
+        """{cpu: this segment's, cpu_total: with the resumed ones}, from one clock reading."""
+        cpu = self.segment()
+        return {"cpu": cpu, "cpu_total": self.before + cpu}
+
 
 def time_scalars(times: dict[str, float], counters: Counters, elapsed: float) -> dict:
     """Rates and shares of the wall time `elapsed` since the run started (`times`: seconds spent

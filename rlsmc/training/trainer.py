@@ -145,8 +145,8 @@ class Trainer:
                 self.checkpoint_periodically()
         self.progress.close()
         self.divergence.close(self.counters.diverged_episodes)
-        loop_s = {"wall": time.perf_counter() - t_loop, "cpu": self.loop_cpu.segment()}
-        self.counters.loop_cpu_s = loop_s["cpu_total"] = self.loop_cpu.before + loop_s["cpu"]
+        loop_s = {"wall": time.perf_counter() - t_loop, **self.loop_cpu.seconds()}
+        self.counters.loop_cpu_s = loop_s["cpu_total"]
         return self.finish(loop_s)
 
     def finished(self) -> bool:
