@@ -55,6 +55,11 @@ CASES = {
         ["eval.x0=[nan, 0]", "every number must be finite"],
     ),
     "inf_evaluate": ("evaluate.py", ["env.ts=inf"], ["env.ts=inf", "must be finite"]),
+    "error_power_above_2": (
+        "train.py",
+        ["+exp=smoke", "env.error_power=3"],
+        ["env.error_power=3", "must be <= 2"],
+    ),
     "tiny_true_gain": (
         "train.py",
         ["+exp=smoke", "plant.truth.m=1e12"],

@@ -66,6 +66,35 @@ def test_reward_is_minus_weighted_squared_error_at_the_next_sample():
     assert torch.equal(nxt["step_count"], torch.ones(3, 1, dtype=torch.int64))
 
 
+@pytest.mark.parametrize("power", [1.0, 0.5])
+def test_reward_with_an_error_power_is_minus_weighted_abs_error_to_that_power(power):
+    box = ("env.x0_low=[-2,-2]", "env.x0_high=[2,2]")
+    env = build(
+        "env.batch_size=3", "env.q=[2.0,0.5]", "env.q_u=0.3", f"env.error_power={power}", *box
+    )
+    td = env.reset()
+    action = torch.tensor([[0.7], [-1.5], [0.0]])
+    nxt = env.step(td.set("action", action))["next"]
+    X = nxt["state"]
+    e = (X[:, 0, :] - X[:, 1, :]).abs()
+    by_hand = -(2.0 * e[:, 0] ** power + 0.5 * e[:, 1] ** power) - 0.3 * action[:, 0].double() ** 2
+    assert torch.allclose(nxt["reward"][:, 0].double(), by_hand, rtol=1e-6, atol=1e-9)
+
+
+def test_evaluation_returns_charge_the_env_error_power():
+    """A rollout's reward (the `return` metric) is the env's: error_power reaches it."""
+    from rlsmc.evaluation.rollout import rollout_batch
+
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        cfg = compose("train", overrides=["+exp=paper", "env.error_power=1.0", "env.q=[1.0,0.1]"])
+    loop = make_loop(cfg, make_physics(cfg))
+    x0 = torch.tensor([[1.0, -0.5], [0.0, 0.0]], dtype=torch.float64)
+    traj = rollout_batch(loop, lambda obs: torch.full((obs.shape[0],), 0.5), x0, None, 5, cfg.env)
+    e = (traj["x"] - traj["x_hat"])[:, 1:, :].abs()
+    by_hand = -(e[..., 0] + 0.1 * e[..., 1])
+    assert torch.allclose(traj["reward"].double(), by_hand, rtol=1e-9, atol=1e-12)
+
+
 def test_truncation_after_horizon_samples():
     env = build("env.horizon=5", "env.bound=null", "env.batch_size=2")
     r = env.rollout(20, policy=zeros_policy)

@@ -6,9 +6,10 @@ integrator: rk4        # rk4 | euler
 dtype: float64         # float64 | float32
 batch_size: 1          # parallel copies of the coupled plants in one env
 horizon: 70            # N samples per episode (7 s at ts = 0.1)
-# Reward r = -sum q_i e_i^2 - q_u u1^2 at the next sample (paper Sec. V: -e1^2 - e2^2).
+# Reward r = -sum q_i |e_i|^p - q_u u1^2 at the next sample (paper Sec. V: -e1^2 - e2^2, p = 2).
 q: [1.0, 1.0]
 q_u: 0.0
+error_power: 2.0       # p in (0, 2]: 1 keeps the cost's slope at small errors (docs/training.md)
 # Episode ends early when the reward (step) or the running return (return) falls below `bound`.
 bound: -20.0
 bound_on: step         # step | return

@@ -71,6 +71,7 @@ def rollout(
     stacked: NormalFormPlant | None = None,
     reference: Reference | None = None,
     noise_groups: Sequence[int] | None = None,
+    error_power: float = 2.0,
 ) -> dict[str, Tensor]:
     """Roll B = x0.shape[0] copies for `horizon` samples; every entry is [B, N+1, ...].
 
@@ -83,11 +84,14 @@ def rollout(
     `q_u` may be [B], per copy (a population's agents: rlsmc/training/population_eval.py).
     `noise_groups`: consecutive row counts (summing to B) that draw their measurement noise
     each from its own generator seeded 0, as each would in a rollout of its own.
+    `error_power`: p of the reward's q_i |e_i|^p (env.error_power).
     """
     X = torch.stack([x0, xhat0], dim=-2).to(plants.dtype)
     B = X.shape[0]
     t = torch.zeros(B, dtype=plants.dtype)
-    rules = EpisodeRules.make(q, q_u, horizon, None, "step", divergence_bound, plants.dtype)
+    rules = EpisodeRules.make(
+        q, q_u, horizon, None, "step", divergence_bound, plants.dtype, error_power
+    )
     ret = torch.zeros(B, dtype=plants.dtype)
     steps = torch.zeros(B, dtype=torch.int64)
     dead = torch.zeros(B, dtype=torch.bool)
@@ -267,6 +271,7 @@ def rollout_batch(
         float(env_cfg.q_u),
         float(env_cfg.get("divergence_bound", 1e3)),
         stacked=stacked,
+        error_power=float(env_cfg.get("error_power", 2.0)),
     )
 
 

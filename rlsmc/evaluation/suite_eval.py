@@ -58,6 +58,7 @@ def rollout_suite(
         float(env_cfg.get("divergence_bound", 1e3)),
         stacked=batch.stacked,
         reference=batch.reference,
+        error_power=float(env_cfg.get("error_power", 2.0)),
     )
 
 

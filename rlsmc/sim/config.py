@@ -8,7 +8,7 @@ from __future__ import annotations
 from typing import Any
 
 from rlsmc.dynamics.integrate import INTEGRATORS
-from rlsmc.runtime.keys import each, ge, gt, key, node, nonempty, one_of
+from rlsmc.runtime.keys import each, ge, gt, key, le, node, nonempty, one_of
 from rlsmc.sim.coupled import DTYPES
 from rlsmc.sim.observation import FEATURES
 from rlsmc.sim.transition import BOUND_ON
@@ -26,6 +26,7 @@ class EnvConfig:
     horizon: int = key(ge(1))
     q: list[float] = key(each(ge(0)))
     q_u: float = key(ge(0))
+    error_power: float = key(gt(0), le(2))
     bound: float | None = key(only=TRAIN)
     bound_on: str = key(one_of(BOUND_ON), only=TRAIN)
     x0: list[float]

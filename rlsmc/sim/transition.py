@@ -1,7 +1,8 @@
 """THE sample transition of the coupled plants, shared by the TorchRL env, every evaluation
 rollout and the gymnasium env: (t, X, u1) -> (t', X', reward, terminated, truncated, diverged).
 
-Reward at the next sample r_k = −Σ q_i e_i(k+1)² − q_u u1(k)² (paper eq. 20). An episode is
+Reward at the next sample r_k = −Σ q_i |e_i(k+1)|^p − q_u u1(k)² (paper eq. 20: p = 2, the
+default; env.error_power). An episode is
 truncated after `horizon` samples and terminated when the reward (bound_on=step, paper Sec. V
 text) or the running return (bound_on=return, paper Algorithm 1) falls below `bound`, or when
 the plant diverges: a non-finite or out-of-bound state, or a non-finite action. A diverged
@@ -25,9 +26,13 @@ from rlsmc.sim.coupled import ORIGINAL, CoupledPlants
 BOUND_ON = ("step", "return")
 
 
-def step_reward(e: Tensor, u1: Tensor, q: Tensor, q_u: float) -> Tensor:
-    """r = −Σ q_i e_i² − q_u u1² (paper eq. 20); e [B, n], u1 [B] -> [B]."""
-    return -(q * e**2).sum(-1) - q_u * u1**2
+def step_reward(e: Tensor, u1: Tensor, q: Tensor, q_u: float, power: float = 2.0) -> Tensor:
+    """r = −Σ q_i |e_i|^p − q_u u1² (paper eq. 20: p = 2); e [B, n], u1 [B] -> [B].
+
+    p < 2 keeps the cost's slope at small errors: with p = 2 a held offset of 0.05 costs 0.0025
+    a sample and its gradient vanishes at e = 0, with p = 1 it costs 0.05 (docs/training.md)."""
+    cost = e**2 if power == 2.0 else e.abs() ** power
+    return -(q * cost).sum(-1) - q_u * u1**2
 
 
 @dataclasses.dataclass(frozen=True)
@@ -40,6 +45,7 @@ class EpisodeRules:
     bound: float | None  # None: no early termination on the reward
     bound_on: str  # step | return
     divergence_bound: float
+    error_power: float = 2.0  # p of q_i |e_i|^p (step_reward)
 
     @classmethod
     def make(
@@ -51,6 +57,7 @@ class EpisodeRules:
         bound_on: str,
         divergence_bound: float,
         dtype: torch.dtype,
+        error_power: float = 2.0,
     ) -> EpisodeRules:
         return cls(
             torch.tensor(list(q), dtype=dtype),
@@ -59,6 +66,7 @@ class EpisodeRules:
             None if bound is None else float(bound),
             bound_on,
             float(divergence_bound),
+            float(error_power),
         )
 
 
@@ -119,7 +127,7 @@ def transition(
     # A diverged copy's action is penalised at most at the bound, so q_u·u1² stays finite.
     charged = u1_finite if u1_charged is None else u1_charged
     u1_cost = torch.where(diverged, charged.clamp(-lim, lim), charged)
-    reward = step_reward(e, u1_cost, rules.q, rules.q_u)
+    reward = step_reward(e, u1_cost, rules.q, rules.q_u, rules.error_power)
     ret = ret + reward
     steps = steps + 1
     terminated = diverged.clone()

@@ -3,8 +3,8 @@
 One env holds B independent copies (batch_size=[B]) of the pair (original plant, simplified
 closed loop). Action: u1 of shape [B, 1]. Observation: the error e = x − x̂ (optionally with x,
 x̂, the reference, t, û and the uncertainty estimate d_hat, in the order given by `features`).
-Reward at the next sample: r_k = −Σ q_i e_i(k+1)² − q_u u1(k)² (paper eq. 20). Episodes are
-truncated after `horizon` samples and terminated when the reward (bound_on=step, paper Sec. V
+Reward at the next sample: r_k = −Σ q_i |e_i(k+1)|^p − q_u u1(k)² (paper eq. 20: p = 2). Episodes
+are truncated after `horizon` samples and terminated when the reward (bound_on=step, paper Sec. V
 text) or the running return (bound_on=return, paper Algorithm 1) falls below `bound`, or when the
 plant diverges.
 With env.reference_draws each copy tracks its own reference, drawn per episode
@@ -52,6 +52,7 @@ class CoupledPlantEnv(EnvBase):
         divergence_bound: float = 1e3,
         device: str | torch.device = "cpu",
         references: ReferenceFamily | None = None,
+        error_power: float = 2.0,
     ) -> None:
         super().__init__(batch_size=torch.Size([batch_size]), device=device)
         n = plants.order
@@ -60,7 +61,7 @@ class CoupledPlantEnv(EnvBase):
         # d_hat (rlsmc/sim/observation.py) is carried in the tensordict from sample to sample.
         self.estimate = "d_hat" in self.features
         self.rules = EpisodeRules.make(
-            q, q_u, horizon, bound, bound_on, divergence_bound, plants.dtype
+            q, q_u, horizon, bound, bound_on, divergence_bound, plants.dtype, error_power
         )
         self.starts = Starts(x0, xhat0, x0_box, plants.dtype)
         self.rng = torch.Generator().manual_seed(0)
@@ -283,4 +284,5 @@ def make_env(cfg, plants: CoupledPlants, device: str | torch.device = "cpu") -> 
         divergence_bound=float(cfg.divergence_bound),
         device=device,
         references=references,
+        error_power=float(cfg.get("error_power", 2.0)),
     )

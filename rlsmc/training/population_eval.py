@@ -72,6 +72,7 @@ class AgentsCases:
             stacked=self.stacked,
             reference=self.reference,
             noise_groups=self.noise_groups,
+            error_power=float(env_cfg.get("error_power", 2.0)),
         )
         return split_rows(traj, [self.C] * self.K)
 
