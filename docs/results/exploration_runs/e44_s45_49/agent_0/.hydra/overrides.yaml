@@ -1,0 +1,6 @@
+- +exp=robust
+- trainer.report_suites=[test,decision]
+- +env.reference_draws.constant={weight:0.5,value:[-1.5,1.0]}
+- trainer.checkpoint_every=160
+- trainer.progress=false
+- seed=45
