@@ -1,0 +1,6 @@
+- +exp=robust
+- trainer.report_suites=[test,decision]
+- env.error_power=1.0
+- trainer.checkpoint_every=160
+- trainer.progress=false
+- seed=52
