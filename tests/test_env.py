@@ -11,8 +11,13 @@ from hydra import compose, initialize_config_dir
 from tensordict import TensorDict
 from torchrl.envs.utils import check_env_specs
 
+from rlsmc.runtime.errors import ConfigError
+from rlsmc.runtime.hparams import flat_config
 from rlsmc.sim.physics import make_loop, make_physics
+from rlsmc.training.checkpoint import check_resumable
 from rlsmc.training.env import CoupledPlantEnv, make_env
+
+from .conftest import compose_config
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
 
@@ -93,6 +98,15 @@ def test_evaluation_returns_charge_the_env_error_power():
     e = (traj["x"] - traj["x_hat"])[:, 1:, :].abs()
     by_hand = -(e[..., 0] + 0.1 * e[..., 1])
     assert torch.allclose(traj["reward"].double(), by_hand, rtol=1e-9, atol=1e-12)
+
+
+def test_a_checkpoint_from_before_error_power_resumes_only_at_the_paper_reward():
+    cfg = compose_config("train", ["+exp=smoke"])
+    other = compose_config("train", ["+exp=smoke", "env.error_power=1.0"])
+    saved = {k: v for k, v in flat_config(cfg).items() if k != "env.error_power"}
+    check_resumable(saved, cfg)  # at 2, the reward every run had before the key
+    with pytest.raises(ConfigError, match=r"env\.error_power=1\.0: not in the checkpoint"):
+        check_resumable(saved, other)
 
 
 def test_truncation_after_horizon_samples():

@@ -48,7 +48,7 @@ KEYS = (
 RESUMABLE_DIFFS = ("trainer.resume", "trainer.progress", "paths.output_dir", "logger")
 # Settings added since checkpoints were first written, with the value that does what a run did
 # before them: a checkpoint without the key resumes when the run leaves it at that value.
-ADDED_SETTINGS = {"trainer.policy_average": 0.0, "trainer.select_from": 0}
+ADDED_SETTINGS = {"trainer.policy_average": 0.0, "trainer.select_from": 0, "env.error_power": 2.0}
 BUDGET = "trainer.episodes"  # may grow on resume: check_extended_budget
 
 
