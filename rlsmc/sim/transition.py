@@ -31,8 +31,7 @@ def step_reward(e: Tensor, u1: Tensor, q: Tensor, q_u: float, power: float = 2.0
 
     p < 2 keeps the cost's slope at small errors: with p = 2 a held offset of 0.05 costs 0.0025
     a sample and its gradient vanishes at e = 0, with p = 1 it costs 0.05 (docs/training.md)."""
-    cost = e**2 if power == 2.0 else e.abs() ** power
-    return -(q * cost).sum(-1) - q_u * u1**2
+    return -(q * e.abs() ** power).sum(-1) - q_u * u1**2
 
 
 @dataclasses.dataclass(frozen=True)
