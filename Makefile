@@ -84,21 +84,24 @@ results: $(STAMP)
 		hydra.sweep.dir=docs/results/paper_improved 'hydra.sweep.subdir=seed_$${seed}'
 	$(MAKE) --no-print-directory results-robust
 
-# The recommended recipe's 5 seeds, 30-34, that decided its adoption (E42, twentieth session)
-# (docs/results/robust/agent_<k>/) as one population job (≈ 65-120 min of one core for the five),
-# with their report over seeds (report.md, --suite test);
+# The recommended recipe's 5 seeds, 30-34, that decided its adoption (E46, twenty-fourth session)
+# (docs/results/robust/agent_<k>/) as one population job (≈ 60-75 min of one core for the five),
+# reported on the test suite and the decision suite, with their report over seeds (report.md,
+# --suite test);
 # and the SB3 peers on a recipe's training distribution and sample budget (docs/results/peers/):
 # 8 copies in one batched env, SB3's default update-to-data ratio (one gradient step per sample).
 results-robust: $(STAMP)
 	$(BIN)/python scripts/train.py +exp=robust seed=30 trainer.population=5 trainer.checkpoint_every=160 \
-		trainer.progress=false hydra.run.dir=docs/results/robust
+		'trainer.report_suites=[test,decision]' trainer.progress=false hydra.run.dir=docs/results/robust
 	$(BIN)/python scripts/report.py docs/results/robust --suite test
 
 # The SB3 peers on the footing of E34, the recipe until the fifteenth session (docs/baselines.md:
 # its starts and plants, 112,000 samples; the committed peers', docs/results/peers/), observing
 # what the recipe's policy observes (its critic's t left out: SB3's policy and critic share one
-# observation). The current recipe's footing (reference draws, 224,000 samples, ≈ 3 h of one
-# core per run on a 2 GHz EPYC): PEER_EXP=robust, into docs/results/peers_robust/. Each run
+# observation). E42's footing (reference draws, 224,000 samples, the paper's quadratic reward;
+# ≈ 1.2-3 h of one core per run): PEER_EXP=robust_e42, into docs/results/peers_robust_e42/ (the
+# committed SB3 seeds); the current recipe's (the same with -|e1| - 0.1 |e2|): PEER_EXP=robust,
+# into docs/results/peers_robust/. Each run
 # checkpoints every 160 episodes' samples; the target picks up where it stopped: a run with
 # metrics.json is done, one with peer_checkpoint.pt resumes exactly (its resuming invocation's own
 # Hydra dir goes to /tmp). trainer.policy_average=0: SB3 keeps the weights it trains (the average

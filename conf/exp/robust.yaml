@@ -7,7 +7,7 @@
 #    per episode and env copy (the test suite's plants lie outside: m ±15 %, c_quad, b ±30 %);
 # 3. 8 env copies with one update per transition (update-to-data ratio 1), 3,200 episodes since
 #    8. (224,000 samples; as a population job ≈ 12 min of one core per seed, a single run ≈ 1 h);
-# 4. the reward weighs e2 by 0.1: -e1^2 - 0.1 e2^2 (the reported metric is RMS e1; the far starts'
+# 4. the reward weighs e2 by 0.1: -e1^2 - 0.1 e2^2 (since 12. -|e1| - 0.1 |e2|) (the reported metric is RMS e1; the far starts'
 #    transients are large in e2) — with 3. the best of the runs in exploration.md (E16-E19);
 # 5. the critic observes the time t, the policy does not (env.features adds t, actor.inputs
 #    leaves it out): with a terminal horizon the value is the (discounted, 10.) return over the
@@ -42,6 +42,13 @@
 #    average instead of the noisy iterates; adopted over E41 (the same without it,
 #    `+exp=robust_e41`) on seeds 30-34 by the rule written before it ran: validation_groups p90
 #    IQM 0.0295 against 0.0297, the group medians' intervals overlapping (exploration.md, E42).
+# 12. the reward's error term is -|e1| - 0.1 |e2| (env.error_power = 1; the paper's eq. 20 and
+#    E42 square it): a quadratic is flat at zero, so a steady offset of 0.04 cost 0.0016 a sample
+#    and the actor's gradient vanished with the error; with p = 1 the slope is q_i at every error
+#    (docs/training.md). Adopted over E42 (the same with p = 2, `+exp=robust_e42`) on seeds 30-34
+#    by the rule written before it ran (exploration.md, E46): decision-suite mean of the group
+#    medians IQM 0.0026 [0.0018, 0.0033] against 0.0108 [0.0092, 0.0136]; on the test suite grid
+#    0.0024, worst 0.0055, [2, -1] 0.0048 against E42's 0.012, 0.049, 0.017.
 defaults:
   - plant_base
   - override /uncertainty: randomise
@@ -52,6 +59,7 @@ env:
   x0_high: [2.0, 2.0]
   batch_size: 8
   q: [1.0, 0.1]
+  error_power: 1.0   # 12.
   reference_draws:
     design: {weight: 1.25}
     sine: {amplitude: [0.5, 1.8], omega: [0.5, 2.2], offset: [-1.5, 0.5]}

@@ -6,7 +6,7 @@
 # seeds 30-34; exploration_runs/e41_s35_37, e41_s38_39) and the experiments built on it compose
 # as they ran.
 defaults:
-  - robust
+  - robust_e42
   - _self_
 trainer:
   policy_average: 0.0

@@ -92,6 +92,7 @@ env:
   - 1.0
   - 0.1
   q_u: 0.0
+  error_power: 1.0
   bound: -20.0
   bound_on: step
   x0:
@@ -192,6 +193,8 @@ trainer:
   - p90_rms_e1
   report_suites:
   - test
+  - decision
+  select_from: 0
   policy_average: 0.0002
   population: 5
   population_seeds: null

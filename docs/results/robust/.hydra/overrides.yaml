@@ -1,6 +1,7 @@
 - +exp=robust
 - seed=30
 - trainer.population=5
+- trainer.report_suites=[test,decision]
+- env.error_power=1.0
 - trainer.checkpoint_every=160
 - trainer.progress=false
-- trainer.policy_average=2e-4

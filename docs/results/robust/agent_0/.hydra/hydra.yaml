@@ -1,6 +1,6 @@
 hydra:
   run:
-    dir: /work/explore/e42_s30_34
+    dir: /work/explore/e46_s30_34
   sweep:
     dir: outputs/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
     subdir: ${hydra.job.num}_${hydra.job.override_dirname}
@@ -112,19 +112,20 @@ hydra:
   output_subdir: .hydra
   overrides:
     hydra:
-    - hydra.run.dir=/work/explore/e42_s30_34
+    - hydra.run.dir=/work/explore/e46_s30_34
     - hydra.mode=RUN
     task:
     - +exp=robust
     - seed=30
     - trainer.population=5
+    - trainer.report_suites=[test,decision]
+    - env.error_power=1.0
     - trainer.checkpoint_every=160
     - trainer.progress=false
-    - trainer.policy_average=2e-4
   job:
     name: train
     chdir: false
-    override_dirname: +exp=robust,seed=30,trainer.checkpoint_every=160,trainer.policy_average=2e-4,trainer.population=5,trainer.progress=false
+    override_dirname: +exp=robust,env.error_power=1.0,seed=30,trainer.checkpoint_every=160,trainer.population=5,trainer.progress=false,trainer.report_suites=[test,decision]
     id: ???
     num: ???
     config_name: train
@@ -140,18 +141,18 @@ hydra:
   runtime:
     version: 1.3.8
     version_base: '1.3'
-    cwd: /work/explore/code42
+    cwd: /work/main
     config_sources:
     - path: hydra.conf
       schema: pkg
       provider: hydra
-    - path: /work/explore/code42/conf
+    - path: /work/main/conf
       schema: file
       provider: main
     - path: ''
       schema: structured
       provider: schema
-    output_dir: /work/explore/e42_s30_34
+    output_dir: /work/explore/e46_s30_34
     choices:
       exp: robust
       figures: default

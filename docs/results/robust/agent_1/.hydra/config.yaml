@@ -22,7 +22,7 @@ eval:
     - 2.0
     - -1.0
 paths:
-  output_dir: /work/explore/e42_s30_34/agent_1
+  output_dir: /work/explore/e46_s30_34/agent_1
 plant:
   name: mass_spring_damper
   truth:
@@ -96,6 +96,7 @@ env:
   - 1.0
   - 0.1
   q_u: 0.0
+  error_power: 1.0
   bound: -20.0
   bound_on: step
   x0:
@@ -196,6 +197,8 @@ trainer:
   - p90_rms_e1
   report_suites:
   - test
+  - decision
+  select_from: 0
   policy_average: 0.0002
   population: 1
   population_seeds: null

@@ -1,5 +1,6 @@
 - +exp=robust
+- trainer.report_suites=[test,decision]
+- env.error_power=1.0
 - trainer.checkpoint_every=160
 - trainer.progress=false
-- trainer.policy_average=2e-4
 - seed=31

@@ -1,0 +1,6 @@
+- +exp=robust
+- seed=30
+- trainer.population=5
+- trainer.checkpoint_every=160
+- trainer.progress=false
+- trainer.policy_average=2e-4

@@ -1,0 +1,5 @@
+- +exp=robust
+- trainer.checkpoint_every=160
+- trainer.progress=false
+- trainer.policy_average=2e-4
+- seed=32
