@@ -13,15 +13,23 @@
 # The test suite is for reporting only: nothing here selects a policy.
 suite: test
 rows:
-  - {name: "recommended (`+exp=robust`: E41 keeping the average of the actor's weights, E42; seeds 30-34, one population job)",
+  - {name: "recommended (`+exp=robust`: E42 with the reward -|e1| - 0.1 |e2|, E46; seeds 30-34, one population job)",
      runs: docs/results/robust/agent_*}
+  - {name: "the same (E45) on fresh seeds 50-54, before its adoption (one population job)",
+     runs: docs/results/exploration_runs/e45_s50_54/agent_*}
+  - {name: "the recipe over the 10 seeds it has run (30-34, 50-54: the two sets above)",
+     runs: [docs/results/robust/agent_*, docs/results/exploration_runs/e45_s50_54/agent_*]}
+  - {name: "E42 (`+exp=robust_e42`: E41 keeping the average of the actor's weights, the quadratic reward; the recipe of sessions 20-23) on seeds 30-34",
+     runs: docs/results/robust_e42/agent_*}
   - {name: "E42 on fresh seeds 35-39 (its confirmation: the same training as E41's runs there; two population jobs)",
      runs: [docs/results/exploration_runs/e42_s35_37/agent_*, docs/results/exploration_runs/e42_s38_39/agent_*]}
   - {name: "E42 on fresh seeds 40-44 (a third seed set: E43's control arm; one population job)",
      runs: docs/results/exploration_runs/e42_s40_44/agent_*}
   - {name: "E42 over the 15 seeds it has run (30-44: the three sets above)",
-     runs: [docs/results/robust/agent_*, docs/results/exploration_runs/e42_s35_37/agent_*,
+     runs: [docs/results/robust_e42/agent_*, docs/results/exploration_runs/e42_s35_37/agent_*,
             docs/results/exploration_runs/e42_s38_39/agent_*, docs/results/exploration_runs/e42_s40_44/agent_*]}
+  - {name: "E44: E42 with constant set-points in the reference draws, fresh seeds 45-49 (not kept)",
+     runs: docs/results/exploration_runs/e44_s45_49/agent_*}
   - {name: "E43: E42 keeping only from episode 1,600 on (`trainer.select_from=1600`), seeds 40-44: E42's kept policies on every seed (not kept)",
      runs: docs/results/exploration_runs/e43_s40_44/agent_*}
   - {name: "E41 (`+exp=robust_e41`: the same training, the trained weights kept; the recipe of sessions 18-19) on seeds 30-34",
@@ -64,9 +72,9 @@ rows:
   - {name: "`+exp=paper_improved`", runs: docs/results/paper_improved/seed_*}
   - {name: "DDPG-MLP (`+exp=paper actor=mlp`)", runs: docs/results/ddpg_mlp/seed_*}
   - {name: "TD3 + SMC head (`+exp=paper loss=td3`)", runs: docs/results/td3_smc/seed_*}
-  - {name: "SB3 TD3 (`peer=td3`; the recipe's footing: `make results-peers PEER_EXP=robust`)",
-     runs: docs/results/peers_robust/td3/seed_*}
-  - {name: "SB3 SAC (`peer=sac`; the recipe's footing)", runs: docs/results/peers_robust/sac/seed_*}
+  - {name: "SB3 TD3 (`peer=td3`; E42's footing, the quadratic reward: `make results-peers PEER_EXP=robust_e42`)",
+     runs: docs/results/peers_robust_e42/td3/seed_*}
+  - {name: "SB3 SAC (`peer=sac`; E42's footing)", runs: docs/results/peers_robust_e42/sac/seed_*}
   - {name: "SB3 TD3 (`peer=td3`; E34's footing)", runs: docs/results/peers/td3/seed_*}
   - {name: "SB3 SAC (`peer=sac`; E34's footing)", runs: docs/results/peers/sac/seed_*}
   - {name: nominal SMC, controller: nominal, dir: docs/results/suite_baselines/nominal,
