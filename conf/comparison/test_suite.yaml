@@ -72,6 +72,8 @@ rows:
   - {name: "`+exp=paper_improved`", runs: docs/results/paper_improved/seed_*}
   - {name: "DDPG-MLP (`+exp=paper actor=mlp`)", runs: docs/results/ddpg_mlp/seed_*}
   - {name: "TD3 + SMC head (`+exp=paper loss=td3`)", runs: docs/results/td3_smc/seed_*}
+  - {name: "SB3 SAC (`peer=sac`; the recipe's footing, p = 1: `make results-peers PEER_EXP=robust`)",
+     runs: docs/results/peers_robust/sac/seed_*}
   - {name: "SB3 TD3 (`peer=td3`; E42's footing, the quadratic reward: `make results-peers PEER_EXP=robust_e42`)",
      runs: docs/results/peers_robust_e42/td3/seed_*}
   - {name: "SB3 SAC (`peer=sac`; E42's footing)", runs: docs/results/peers_robust_e42/sac/seed_*}
