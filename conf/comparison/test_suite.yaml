@@ -74,6 +74,7 @@ rows:
   - {name: "TD3 + SMC head (`+exp=paper loss=td3`)", runs: docs/results/td3_smc/seed_*}
   - {name: "SB3 SAC (`peer=sac`; the recipe's footing, p = 1: `make results-peers PEER_EXP=robust`)",
      runs: docs/results/peers_robust/sac/seed_*}
+  - {name: "SB3 TD3 (`peer=td3`; the recipe's footing, p = 1)", runs: docs/results/peers_robust/td3/seed_*}
   - {name: "SB3 TD3 (`peer=td3`; E42's footing, the quadratic reward: `make results-peers PEER_EXP=robust_e42`)",
      runs: docs/results/peers_robust_e42/td3/seed_*}
   - {name: "SB3 SAC (`peer=sac`; E42's footing)", runs: docs/results/peers_robust_e42/sac/seed_*}
