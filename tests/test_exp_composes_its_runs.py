@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 from omegaconf import OmegaConf
 
+from rlsmc.runtime.hparams import flat_config
 from rlsmc.training.checkpoint import ADDED_SETTINGS
 from tests.conftest import compose_config
 
@@ -29,16 +30,6 @@ RUNS = {
 NOT_TRAINING = ("paths.", "logger.", "tags")
 
 
-def _flat(node: dict, prefix: str = "") -> dict:
-    out = {}
-    for key, value in node.items():
-        if isinstance(value, dict):
-            out.update(_flat(value, f"{prefix}{key}."))
-        else:
-            out[f"{prefix}{key}"] = value
-    return out
-
-
 def _training_keys(flat: dict) -> dict:
     return {k: v for k, v in flat.items() if not k.startswith(NOT_TRAINING)}
 
@@ -53,8 +44,8 @@ def test_the_experiment_composes_its_committed_run(run_name):
         for o in overrides
         if not o.startswith("env.error_power=")
     ]
-    got = _flat(OmegaConf.to_container(compose_config("train", overrides), resolve=True))
-    want = _flat(OmegaConf.to_container(OmegaConf.load(run / "config.resolved.yaml")))
+    got = flat_config(compose_config("train", overrides))
+    want = flat_config(OmegaConf.load(run / "config.resolved.yaml"))
     for key, old_value in ADDED_SETTINGS.items():
         want.setdefault(key, old_value)
     got, want = _training_keys(got), _training_keys(want)
@@ -64,8 +55,8 @@ def test_the_experiment_composes_its_committed_run(run_name):
 
 
 def test_the_recipe_and_e42_differ_only_in_the_reward_power():
-    recipe = _flat(OmegaConf.to_container(compose_config("train", ["+exp=robust"]), resolve=True))
-    e42 = _flat(OmegaConf.to_container(compose_config("train", ["+exp=robust_e42"]), resolve=True))
+    recipe = flat_config(compose_config("train", ["+exp=robust"]))
+    e42 = flat_config(compose_config("train", ["+exp=robust_e42"]))
     differ = {k for k in recipe.keys() | e42 if recipe.get(k) != e42.get(k)}
     assert differ == {"env.error_power"}
     assert (recipe["env.error_power"], e42["env.error_power"]) == (1.0, 2.0)

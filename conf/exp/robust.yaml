@@ -7,8 +7,9 @@
 #    per episode and env copy (the test suite's plants lie outside: m ±15 %, c_quad, b ±30 %);
 # 3. 8 env copies with one update per transition (update-to-data ratio 1), 3,200 episodes since
 #    8. (224,000 samples; as a population job ≈ 12 min of one core per seed, a single run ≈ 1 h);
-# 4. the reward weighs e2 by 0.1: -e1^2 - 0.1 e2^2 (since 12. -|e1| - 0.1 |e2|) (the reported metric is RMS e1; the far starts'
-#    transients are large in e2) — with 3. the best of the runs in exploration.md (E16-E19);
+# 4. the reward weighs e2 by 0.1: -e1^2 - 0.1 e2^2, since 12. -|e1| - 0.1 |e2| (the reported
+#    metric is RMS e1; the far starts' transients are large in e2) — with 3. the best of the runs
+#    in exploration.md (E16-E19);
 # 5. the critic observes the time t, the policy does not (env.features adds t, actor.inputs
 #    leaves it out): with a terminal horizon the value is the (discounted, 10.) return over the
 #    samples left, and the sine reference gives t away only up to 2 pi < 7 s (E31: every seed's cases no
