@@ -269,9 +269,9 @@ def rollout_batch(
         env_cfg.features,
         env_cfg.q,
         float(env_cfg.q_u),
-        float(env_cfg.get("divergence_bound", 1e3)),
+        float(env_cfg.divergence_bound),
         stacked=stacked,
-        error_power=float(env_cfg.get("error_power", 2.0)),
+        error_power=float(env_cfg.error_power),
     )
 
 

@@ -284,5 +284,5 @@ def make_env(cfg, plants: CoupledPlants, device: str | torch.device = "cpu") -> 
         divergence_bound=float(cfg.divergence_bound),
         device=device,
         references=references,
-        error_power=float(cfg.get("error_power", 2.0)),
+        error_power=float(cfg.error_power),
     )

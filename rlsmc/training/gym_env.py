@@ -37,7 +37,7 @@ class PlantGym(gym.Env):
             env_cfg.bound_on,
             env_cfg.divergence_bound,
             dtype,
-            float(env_cfg.get("error_power", 2.0)),
+            float(env_cfg.error_power),
         )
         box = None
         if env_cfg.get("x0_low") is not None and env_cfg.get("x0_high") is not None:

@@ -68,11 +68,11 @@ class AgentsCases:
             env_cfg.features,
             env_cfg.q,
             self.q_u,
-            float(env_cfg.get("divergence_bound", 1e3)),
+            float(env_cfg.divergence_bound),
             stacked=self.stacked,
             reference=self.reference,
             noise_groups=self.noise_groups,
-            error_power=float(env_cfg.get("error_power", 2.0)),
+            error_power=float(env_cfg.error_power),
         )
         return split_rows(traj, [self.C] * self.K)
 
