@@ -1,0 +1,184 @@
+hydra:
+  run:
+    dir: /work/explore/peers_p1/sac/seed_2
+  sweep:
+    dir: outputs/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    subdir: ${hydra.job.num}_${hydra.job.override_dirname}
+  launcher:
+    _target_: hydra._internal.core_plugins.basic_launcher.BasicLauncher
+  sweeper:
+    _target_: hydra._internal.core_plugins.basic_sweeper.BasicSweeper
+    max_batch_size: null
+    params: null
+  help:
+    app_name: ${hydra.job.name}
+    header: '${hydra.help.app_name} is powered by Hydra.
+
+      '
+    footer: 'Powered by Hydra (https://hydra.cc)
+
+      Use --hydra-help to view Hydra specific help
+
+      '
+    template: '${hydra.help.header}
+
+      == Configuration groups ==
+
+      Compose your configuration from those groups (group=option)
+
+
+      $APP_CONFIG_GROUPS
+
+
+      == Config ==
+
+      Override anything in the config (foo.bar=value)
+
+
+      $CONFIG
+
+
+      ${hydra.help.footer}
+
+      '
+  hydra_help:
+    template: 'Hydra (${hydra.runtime.version})
+
+      See https://hydra.cc for more info.
+
+
+      == Flags ==
+
+      $FLAGS_HELP
+
+
+      == Configuration groups ==
+
+      Compose your configuration from those groups (For example, append hydra/job_logging=disabled
+      to command line)
+
+
+      $HYDRA_CONFIG_GROUPS
+
+
+      Use ''--cfg hydra'' to Show the Hydra config.
+
+      '
+    hydra_help: ???
+  hydra_logging:
+    version: 1
+    formatters:
+      simple:
+        format: '[%(asctime)s][HYDRA] %(message)s'
+    handlers:
+      console:
+        class: logging.StreamHandler
+        formatter: simple
+        stream: ext://sys.stdout
+    root:
+      level: INFO
+      handlers:
+      - console
+    loggers:
+      logging_example:
+        level: DEBUG
+    disable_existing_loggers: false
+  job_logging:
+    version: 1
+    formatters:
+      simple:
+        format: '[%(asctime)s][%(name)s][%(levelname)s] - %(message)s'
+    handlers:
+      console:
+        class: logging.StreamHandler
+        formatter: simple
+        stream: ext://sys.stdout
+      file:
+        class: logging.FileHandler
+        formatter: simple
+        filename: ${hydra.runtime.output_dir}/${hydra.job.name}.log
+    root:
+      level: INFO
+      handlers:
+      - console
+      - file
+    disable_existing_loggers: false
+  env: {}
+  mode: RUN
+  searchpath: []
+  callbacks:
+    sweep_failures:
+      _target_: rlsmc.runtime.cli.SweepFailures
+  output_subdir: .hydra
+  overrides:
+    hydra:
+    - hydra.run.dir=/work/explore/peers_p1/sac/seed_2
+    - hydra.mode=RUN
+    task:
+    - +exp=robust
+    - seed=2
+    - peer=sac
+    - env.batch_size=8
+    - env.features=[e,x,x_hat,ref,d_hat]
+    - +peer.kwargs.gradient_steps=8
+    - trainer.policy_average=0
+    - trainer.checkpoint_every=160
+    - trainer.progress=false
+  job:
+    name: train_peer
+    chdir: false
+    override_dirname: +exp=robust,+peer.kwargs.gradient_steps=8,env.batch_size=8,env.features=[e,x,x_hat,ref,d_hat],peer=sac,seed=2,trainer.checkpoint_every=160,trainer.policy_average=0,trainer.progress=false
+    id: ???
+    num: ???
+    config_name: train_peer
+    env_set: {}
+    env_copy: []
+    config:
+      override_dirname:
+        kv_sep: '='
+        item_sep: ','
+        exclude_keys:
+        - trainer.resume
+        - policy.run_dir
+  runtime:
+    version: 1.3.8
+    version_base: '1.3'
+    cwd: /work/main
+    config_sources:
+    - path: hydra.conf
+      schema: pkg
+      provider: hydra
+    - path: /work/main/conf
+      schema: file
+      provider: main
+    - path: ''
+      schema: structured
+      provider: schema
+    output_dir: /work/explore/peers_p1/sac/seed_2
+    choices:
+      exp: robust
+      peer: sac
+      figures: default
+      logger: tensorboard
+      trainer: default
+      optim: adam
+      buffer: default
+      loss: ddpg
+      exploration: ou
+      critic: two_branch
+      actor: smc_head
+      env: default
+      uncertainty: randomise
+      smc: default
+      reference: sine
+      plant: mass_spring_damper
+      hydra/env: default
+      hydra/callbacks: null
+      hydra/job_logging: default
+      hydra/hydra_logging: default
+      hydra/hydra_help: default
+      hydra/help: default
+      hydra/sweeper: basic
+      hydra/launcher: basic
+      hydra/output: default
+  verbose: false

@@ -1,0 +1,9 @@
+- +exp=robust
+- seed=2
+- peer=sac
+- env.batch_size=8
+- env.features=[e,x,x_hat,ref,d_hat]
+- +peer.kwargs.gradient_steps=8
+- trainer.policy_average=0
+- trainer.checkpoint_every=160
+- trainer.progress=false
