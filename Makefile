@@ -99,12 +99,13 @@ results-robust: $(STAMP)
 # its starts and plants, 112,000 samples; the committed peers', docs/results/peers/), observing
 # what the recipe's policy observes (its critic's t left out: SB3's policy and critic share one
 # observation). E42's footing (reference draws, 224,000 samples, the paper's quadratic reward;
-# ≈ 1.2-3 h of one core per run): PEER_EXP=robust_e42, into docs/results/peers_robust_e42/ (the
-# committed SB3 seeds); the current recipe's (the same with -|e1| - 0.1 |e2|): PEER_EXP=robust,
-# into docs/results/peers_robust/. Each run checkpoints every 160 episodes' samples; the target picks up where it stopped: a run with
-# metrics.json is done, one with peer_checkpoint.pt resumes exactly (its resuming invocation's own
-# Hydra dir goes to /tmp). trainer.policy_average=0: SB3 keeps the weights it trains (the average
-# the recipe keeps is our method, not the footing; train_peer.py refuses it).
+# ≈ 1.2-3 h of one core per run): PEER_EXP=robust_e42, into docs/results/peers_robust_e42/; the
+# current recipe's (the same with -|e1| - 0.1 |e2|): PEER_EXP=robust, into
+# docs/results/peers_robust/. Each run checkpoints every 160 episodes' samples; the target picks
+# up where it stopped: a run with metrics.json is done, one with peer_checkpoint.pt resumes
+# exactly (its resuming invocation's own Hydra dir goes to /tmp). trainer.policy_average=0: SB3
+# keeps the weights it trains (the average the recipe keeps is our method, not the footing;
+# train_peer.py refuses it). At p = 1: 74-98 min of wall per run beside one other, 2-core EPYC.
 PEER_EXP ?= robust_dhat
 PEER_DIR ?= docs/results/$(if $(filter robust_dhat,$(PEER_EXP)),peers,peers_$(PEER_EXP))
 PEER_ALGOS ?= td3 sac

@@ -6,7 +6,8 @@
 # 2. the true plant's m, k within ±10 %, c_quad, b within ±20 % of the paper's truth, redrawn
 #    per episode and env copy (the test suite's plants lie outside: m ±15 %, c_quad, b ±30 %);
 # 3. 8 env copies with one update per transition (update-to-data ratio 1), 3,200 episodes since
-#    8. (224,000 samples; as a population job ≈ 12 min of one core per seed, a single run ≈ 1 h);
+#    8. (224,000 samples; as a population job ≈ 12 min of one core per seed, a single run ≈ 34
+#    min: the README's fresh-clone run);
 # 4. the reward weighs e2 by 0.1: -e1^2 - 0.1 e2^2, since 12. -|e1| - 0.1 |e2| (the reported
 #    metric is RMS e1; the far starts' transients are large in e2) — with 3. the best of the runs
 #    in exploration.md (E16-E19);
